@@ -1,0 +1,93 @@
+# MR semi-active suspension: firmware library, Python bindings, simulation.
+#   make            host library + Python module
+#   make firmware   Cortex-M4F library with size and stack reports
+#   make test       every test          make demo   the main job
+SHELL := /bin/bash
+.DEFAULT_GOAL := all
+
+PYTHON_SYS ?= python3
+VENV       := .venv
+PY         := $(VENV)/bin/python
+BUILD      := build
+
+FW_SRCS := $(wildcard controller_c/src/*.c)
+FW_HDRS := $(wildcard controller_c/include/*.h controller_c/src/*.h)
+
+# Firmware warnings: any of them is an error, on host and target alike.
+FW_WARN   := -std=c11 -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow \
+             -Wstrict-prototypes -Wmissing-prototypes -pedantic -Werror
+FW_INC    := -Icontroller_c/include
+
+# ---- host build (for the Python bindings and host tests) ----
+HOST_CC     ?= cc
+HOST_CFLAGS := $(FW_WARN) $(FW_INC) -O2 -fPIC -g
+HOST_OBJS   := $(patsubst controller_c/src/%.c,$(BUILD)/host/%.o,$(FW_SRCS))
+HOST_LIB    := $(BUILD)/host/libmrsusp.a
+
+$(BUILD)/host/%.o: controller_c/src/%.c $(FW_HDRS)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(HOST_CFLAGS) -c $< -o $@
+
+$(HOST_LIB): $(HOST_OBJS)
+	rm -f $@ && ar rcs $@ $^
+
+# ---- Python environment and module ----
+$(VENV)/.stamp: requirements.txt
+	$(PYTHON_SYS) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -r requirements.txt
+	touch $@
+
+venv: $(VENV)/.stamp
+
+BINDING_STAMP := $(BUILD)/host/bindings.stamp
+$(BINDING_STAMP): $(HOST_LIB) $(FW_HDRS) bindings/build_ffi.py $(VENV)/.stamp
+	$(PY) bindings/build_ffi.py --lib $(HOST_LIB) --tmp $(BUILD)/host/cffi
+	touch $@
+
+all: $(BINDING_STAMP)
+
+# ---- firmware: Cortex-M4F cross build ----
+ARM_CC      ?= arm-none-eabi-gcc
+ARM_NM      ?= arm-none-eabi-nm
+ARM_SIZE    ?= arm-none-eabi-size
+ARM_AR      ?= arm-none-eabi-ar
+M4_FLAGS    := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+M4_CFLAGS   := $(FW_WARN) $(FW_INC) $(M4_FLAGS) -O2 -ffunction-sections \
+               -fdata-sections -fstack-usage -ffreestanding
+M4_OBJS     := $(patsubst controller_c/src/%.c,$(BUILD)/m4/%.o,$(FW_SRCS))
+M4_LIB      := $(BUILD)/m4/libmrsusp.a
+
+$(BUILD)/m4/%.o: controller_c/src/%.c $(FW_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M4_CFLAGS) -c $< -o $@
+
+$(M4_LIB): $(M4_OBJS)
+	rm -f $@ && $(ARM_AR) rcs $@ $^
+
+firmware: $(M4_LIB)
+	@command -v $(ARM_CC) >/dev/null || { echo "arm-none-eabi-gcc missing: apt-get install gcc-arm-none-eabi libnewlib-arm-none-eabi"; exit 1; }
+	$(ARM_SIZE) -t $(M4_LIB) | tee $(BUILD)/m4/size.txt
+	cat $(BUILD)/m4/*.su | sort -t$$'\t' -k2 -n -r > $(BUILD)/m4/stack.txt
+	@echo "per-function stack (bytes), largest first:"; head -n 12 $(BUILD)/m4/stack.txt
+	@if $(ARM_NM) $(M4_LIB) | grep -E '__aeabi_d|__aeabi_[fi]2d|__extendsfdf2' ; then \
+	  echo "FAIL: the firmware references double-precision helpers (above)"; exit 1; \
+	else echo "OK: no double-precision helpers referenced"; fi
+
+# ---- tests and demo ----
+test: all
+	$(PY) -m pytest -q tests
+
+demo: all
+	$(PY) -m sim demo
+
+clean:
+	rm -rf $(BUILD) bindings/_mrsusp*.so
+
+distclean: clean
+	rm -rf $(VENV)
+
+.PHONY: all venv firmware test demo clean distclean
+
+# Feature fragments (one file per area) add their own targets.
+-include mk/*.mk

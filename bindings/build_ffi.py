@@ -1,0 +1,83 @@
+"""Build a cffi (out-of-line, API mode) module from a C library and its headers.
+
+The declarations given to cffi are the headers themselves, run through the C
+preprocessor with MRS_CDEF defined (no system headers), so the binding never
+holds a second copy of a struct. Integer and float macros named MRS_* are
+passed on as constants, so Python reads limits and flags from the headers.
+
+    python bindings/build_ffi.py --lib build/host/libmrsusp.a --tmp build/host/cffi
+"""
+import argparse
+import pathlib
+import re
+import shutil
+import subprocess
+import sys
+
+import cffi
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+# `#define NAME value` with a plain numeric value (optionally parenthesised).
+_DEFINE = re.compile(
+    r"^\s*#\s*define\s+(MRS_[A-Z0-9_]+)\s+\(?\s*(-?[0-9][0-9A-Fa-fxX.eE+-]*)([uUfF]?)\s*\)?\s*(?:/\*.*)?$"
+)
+
+
+def declarations(header, include_dirs, cc="cc"):
+    """The header's declarations, preprocessed for cffi's cdef parser."""
+    cmd = [cc, "-E", "-P", "-nostdinc", "-DMRS_CDEF", "-x", "c"]
+    cmd += [f"-I{d}" for d in include_dirs] + [str(header)]
+    text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return text
+
+
+def constants(include_dirs):
+    """cdef lines for the numeric MRS_* macros of every header."""
+    lines = {}
+    for d in include_dirs:
+        for h in sorted(pathlib.Path(d).glob("*.h")):
+            for line in h.read_text().splitlines():
+                m = _DEFINE.match(line)
+                if not m:
+                    continue
+                name, value, suffix = m.groups()
+                is_float = suffix in "fF" and suffix or any(c in value for c in ".eE") and not value.lower().startswith("0x")
+                lines[name] = f"static const float {name};" if is_float else f"#define {name} ..."
+    return "\n".join(lines.values())
+
+
+def build(module, header, include_dirs, lib, tmpdir):
+    ffi = cffi.FFI()
+    ffi.cdef(declarations(header, include_dirs) + "\n" + constants(include_dirs))
+    ffi.set_source(
+        module,
+        f'#include "{pathlib.Path(header).name}"',
+        include_dirs=[str(pathlib.Path(d).resolve()) for d in include_dirs],
+        extra_objects=[str(pathlib.Path(lib).resolve())],
+        libraries=["m"],
+    )
+    tmp = pathlib.Path(tmpdir).resolve()
+    tmp.mkdir(parents=True, exist_ok=True)
+    built = pathlib.Path(ffi.compile(tmpdir=str(tmp), verbose=False))
+    # Install next to the package that imports it: module a.b -> ROOT/a/
+    dest = ROOT.joinpath(*module.split(".")[:-1]) / built.name
+    shutil.copy2(built, dest)
+    return dest
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--module", default="bindings._mrsusp")
+    ap.add_argument("--header", default=str(ROOT / "controller_c/include/mrsusp.h"))
+    ap.add_argument("--include", action="append", default=None)
+    ap.add_argument("--lib", required=True, help="static library to link")
+    ap.add_argument("--tmp", required=True, help="scratch folder for the generated C")
+    args = ap.parse_args(argv)
+    incs = args.include or [str(ROOT / "controller_c/include")]
+    dest = build(args.module, args.header, incs, args.lib, args.tmp)
+    print(f"built {dest.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

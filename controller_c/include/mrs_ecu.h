@@ -1,0 +1,79 @@
+/* The ECU step of one damper corner: accelerometers in, coil voltage out.
+ *
+ *   estimator -> skyhook SMC (fc) -> damper model (fd estimate at the last
+ *   commanded voltage) -> continuous-state law (v)
+ *
+ * One instance per corner; all state lives in the caller's struct. A step on
+ * an instance whose init failed (or never ran) commands 0 V, the coil off,
+ * which is always inside the limits. A tick with a non-finite measurement
+ * commands the fail-safe voltage and leaves the estimator state untouched. */
+#ifndef MRS_ECU_H
+#define MRS_ECU_H
+
+#include "mrs_damper.h"
+#include "mrs_estimator.h"
+#include "mrs_smc.h"
+#include "mrs_types.h"
+#include "mrs_vlaw.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define MRS_ECU_DEFAULT_DT         0.001f /* s: 1 kHz control tick */
+#define MRS_ECU_DEFAULT_FAILSAFE_V 0.0f   /* V: passive, coil off */
+#define MRS_DT_MAX                 0.1f   /* s: slowest tick accepted */
+
+/* Diagnostic flags of one tick (mrs_ecu_out_f32.flags). */
+#define MRS_FLAG_NOT_INITIALISED  0x01u /* init failed or never ran */
+#define MRS_FLAG_INPUT_INVALID    0x02u /* a measurement was NaN or Inf */
+#define MRS_FLAG_VOLTAGE_CLIPPED  0x04u /* the law asked beyond [Vmin, Vmax] */
+#define MRS_FLAG_STATE_RESET      0x08u /* filters overflowed and were restarted */
+
+typedef struct {
+    float dt;                      /* control tick, s */
+    float v_failsafe;              /* V commanded on invalid input */
+    mrs_damper_params_f32 damper;  /* embedded damper model (estimates fd) */
+    mrs_smc_params_f32 smc;
+    mrs_vlaw_params_f32 vlaw;
+    mrs_est_params_f32 est;
+} mrs_ecu_params_f32;
+
+typedef struct {
+    float voltage;   /* commanded coil voltage, V, always in [Vmin, Vmax] */
+    float fc;        /* demanded damper force, N */
+    float fd_est;    /* estimated damper force, N */
+    float s;         /* sliding surface */
+    float sdot;      /* filtered ds/dt */
+    float body_vel;  /* estimated z2d, m/s */
+    float stroke_vel;/* estimated xd, m/s */
+    float sgn_xdd;   /* hysteresis branch used by the damper model */
+    uint32_t flags;  /* MRS_FLAG_* */
+} mrs_ecu_out_f32;
+
+typedef struct {
+    uint32_t magic;  /* MRS_ECU_MAGIC once init has succeeded */
+    mrs_ecu_params_f32 p;
+    mrs_damper_f32 damper;
+    mrs_smc_f32 smc;
+    mrs_est_f32 est;
+    float v_prev;    /* last commanded voltage */
+} mrs_ecu_f32;
+
+void mrs_ecu_params_default_f32(mrs_ecu_params_f32 *p);
+mrs_status_t mrs_ecu_validate_f32(const mrs_ecu_params_f32 *p);
+
+/* Validate and derive. On error S is marked uninitialised. */
+mrs_status_t mrs_ecu_init_f32(mrs_ecu_f32 *S, const mrs_ecu_params_f32 *p);
+
+/* Clear all state (filters, last voltage) but keep the parameters. */
+void mrs_ecu_reset_f32(mrs_ecu_f32 *S);
+
+/* One control tick. out is always written (if non-NULL). */
+void mrs_ecu_step_f32(mrs_ecu_f32 *S, const mrs_meas_f32 *m, mrs_ecu_out_f32 *out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MRS_ECU_H */

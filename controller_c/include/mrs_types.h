@@ -1,0 +1,51 @@
+/* Common types of the MR suspension firmware. */
+#ifndef MRS_TYPES_H
+#define MRS_TYPES_H
+
+/* The cffi binding preprocesses the headers with MRS_CDEF defined and no
+ * system headers: cffi knows the fixed-width types itself. */
+#ifndef MRS_CDEF
+#include <stdbool.h>
+#include <stdint.h>
+#endif
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Result of every init/validate call: MRS_OK, or the first fault found. */
+typedef enum {
+    MRS_OK = 0,
+    MRS_ERR_NULL,              /* a pointer argument was NULL */
+    MRS_ERR_DT,                /* step dt not finite or not in (0, 0.1] s */
+    MRS_ERR_DAMPER_MODEL,      /* unknown damper model selector */
+    MRS_ERR_DAMPER_CB,         /* viscous coefficient Cb not finite or < 0 */
+    MRS_ERR_DAMPER_F0,         /* preload sigmoid f0(V) coefficients invalid */
+    MRS_ERR_DAMPER_FY,         /* yield force sigmoid fy(V) coefficients invalid */
+    MRS_ERR_DAMPER_K,          /* shape factor sigmoid k(V) coefficients invalid */
+    MRS_ERR_DAMPER_XD0,        /* hysteretic velocity xd0 not finite or < 0 */
+    MRS_ERR_DAMPER_GV,         /* eq. (2) voltage function g(V) constants invalid */
+    MRS_ERR_SMC_C0,            /* skyhook gain c0 not finite or zero */
+    MRS_ERR_SMC_DELTA,         /* boundary layer delta not finite or <= 0 */
+    MRS_ERR_SMC_LAMBDA,        /* surface slope lambda not finite or <= 0 */
+    MRS_ERR_SMC_SDOT_FILTER,   /* ds/dt filter corner not in (0, Nyquist) */
+    MRS_ERR_VLAW_G,            /* voltage gain G not finite or <= 0 */
+    MRS_ERR_VLAW_B,            /* force weight B not finite or <= 0 */
+    MRS_ERR_VLAW_VMIN,         /* Vmin not finite or < 0 */
+    MRS_ERR_VLAW_VMAX,         /* Vmax not finite, <= Vmin or above the coil rating */
+    MRS_ERR_EST_HP,            /* integrator high-pass corner not in (0, Nyquist) */
+    MRS_ERR_EST_XDD_LP,        /* stroke acceleration low-pass corner not in (0, Nyquist) */
+    MRS_ERR_EST_BLEND,         /* stroke sensor blend corner not in (0, Nyquist) */
+    MRS_ERR_EST_DEADBAND,      /* sgn(xdd) deadband not finite or < 0 */
+    MRS_ERR_ECU_FAILSAFE_V,    /* fail-safe voltage outside [Vmin, Vmax] */
+    MRS_ERR__COUNT
+} mrs_status_t;
+
+/* Constant name of a status code ("MRS_ERR_DT"), for logs and bindings. */
+const char *mrs_status_name(mrs_status_t status);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* MRS_TYPES_H */

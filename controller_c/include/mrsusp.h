@@ -1,0 +1,12 @@
+/* Umbrella header of the MR semi-active suspension firmware. */
+#ifndef MRSUSP_H
+#define MRSUSP_H
+
+#include "mrs_types.h"
+#include "mrs_damper.h"
+#include "mrs_smc.h"
+#include "mrs_vlaw.h"
+#include "mrs_estimator.h"
+#include "mrs_ecu.h"
+
+#endif /* MRSUSP_H */

@@ -1,0 +1,114 @@
+#include "mrs_damper.h"
+
+#include "mrs_internal.h"
+
+void mrs_damper_params_default_f32(mrs_damper_params_f32 *p)
+{
+    if (p == NULL) {
+        return;
+    }
+    p->model = MRS_DAMPER_EQ2;
+    p->cb = MRS_DAMPER_DEFAULT_CB;
+    p->f0 = (mrs_sigmoid_f32){MRS_DAMPER_DEFAULT_F0_A, MRS_DAMPER_DEFAULT_F0_B,
+                              MRS_DAMPER_DEFAULT_F0_C, MRS_DAMPER_DEFAULT_F0_D};
+    p->fy = (mrs_sigmoid_f32){MRS_DAMPER_DEFAULT_FY_A, MRS_DAMPER_DEFAULT_FY_B,
+                              MRS_DAMPER_DEFAULT_FY_C, MRS_DAMPER_DEFAULT_FY_D};
+    p->k = (mrs_sigmoid_f32){MRS_DAMPER_DEFAULT_K_A, MRS_DAMPER_DEFAULT_K_B,
+                             MRS_DAMPER_DEFAULT_K_C, MRS_DAMPER_DEFAULT_K_D};
+    p->xd0 = MRS_DAMPER_DEFAULT_XD0;
+    p->g_k2 = MRS_DAMPER_DEFAULT_G_K2;
+    p->g_a2 = MRS_DAMPER_DEFAULT_G_A2;
+    p->g_i0 = MRS_DAMPER_DEFAULT_G_I0;
+    p->g_p = MRS_DAMPER_DEFAULT_G_P;
+}
+
+/* A sigmoid a/(1 + b exp(-c (V - d))) is valid with a, b, c >= 0 finite:
+ * then it is finite, non-negative and non-decreasing in V. */
+static bool sigmoid_ok(const mrs_sigmoid_f32 *s)
+{
+    return mrs_finite(s->a) && mrs_finite(s->b) && mrs_finite(s->c) && mrs_finite(s->d) &&
+           s->a >= 0.0f && s->b >= 0.0f && s->c >= 0.0f;
+}
+
+static float sigmoid(const mrs_sigmoid_f32 *s, float v)
+{
+    return s->a / (1.0f + s->b * expf(-s->c * (v - s->d)));
+}
+
+/* h(V) = (1 + k2 exp(-a2 (V - I0)))^(-p) of eq. (2). */
+static float gv_h(const mrs_damper_params_f32 *p, float v)
+{
+    return powf(1.0f + p->g_k2 * expf(-p->g_a2 * (v - p->g_i0)), -p->g_p);
+}
+
+mrs_status_t mrs_damper_validate_f32(const mrs_damper_params_f32 *p)
+{
+    if (p == NULL) {
+        return MRS_ERR_NULL;
+    }
+    if (p->model != MRS_DAMPER_EQ1 && p->model != MRS_DAMPER_EQ2) {
+        return MRS_ERR_DAMPER_MODEL;
+    }
+    if (!mrs_finite(p->cb) || p->cb < 0.0f) {
+        return MRS_ERR_DAMPER_CB;
+    }
+    if (!sigmoid_ok(&p->f0)) {
+        return MRS_ERR_DAMPER_F0;
+    }
+    if (!sigmoid_ok(&p->fy)) {
+        return MRS_ERR_DAMPER_FY;
+    }
+    if (!sigmoid_ok(&p->k)) {
+        return MRS_ERR_DAMPER_K;
+    }
+    if (!mrs_finite(p->xd0) || p->xd0 < 0.0f) {
+        return MRS_ERR_DAMPER_XD0;
+    }
+    if (p->model == MRS_DAMPER_EQ2) {
+        /* Bounds keep exp() and pow() finite over the coil's 0..12 V. */
+        const bool ok = mrs_finite(p->g_k2) && mrs_finite(p->g_a2) && mrs_finite(p->g_i0) &&
+                        mrs_finite(p->g_p) && p->g_k2 >= 0.0f && p->g_a2 >= 0.0f &&
+                        p->g_a2 <= 5.0f && p->g_p >= 0.0f && p->g_p <= 10.0f &&
+                        p->g_i0 >= -20.0f && p->g_i0 <= 20.0f;
+        if (!ok) {
+            return MRS_ERR_DAMPER_GV;
+        }
+        const float h0 = gv_h(p, 0.0f);
+        if (!mrs_finite(h0) || !(h0 > 0.0f) || !mrs_finite(1.0f / h0)) {
+            return MRS_ERR_DAMPER_GV;
+        }
+    }
+    return MRS_OK;
+}
+
+mrs_status_t mrs_damper_init_f32(mrs_damper_f32 *S, const mrs_damper_params_f32 *p)
+{
+    if (S == NULL) {
+        return MRS_ERR_NULL;
+    }
+    const mrs_status_t st = mrs_damper_validate_f32(p);
+    if (st != MRS_OK) {
+        return st;
+    }
+    S->p = *p;
+    S->inv_h0 = (p->model == MRS_DAMPER_EQ2) ? 1.0f / gv_h(p, 0.0f) : 1.0f;
+    return MRS_OK;
+}
+
+float mrs_damper_gain_f32(const mrs_damper_f32 *S, float v)
+{
+    if (S->p.model != MRS_DAMPER_EQ2) {
+        return 1.0f;
+    }
+    return gv_h(&S->p, v) * S->inv_h0;
+}
+
+float mrs_damper_force_f32(const mrs_damper_f32 *S, float xd, float sgn_xdd, float v)
+{
+    const mrs_damper_params_f32 *p = &S->p;
+    const float sg = mrs_sign(sgn_xdd);
+    const float f = sigmoid(&p->f0, v) + p->cb * xd +
+                    (2.0f / MRS_PI_F) * sigmoid(&p->fy, v) *
+                        atanf(sigmoid(&p->k, v) * (xd + p->xd0 * sg));
+    return mrs_damper_gain_f32(S, v) * f;
+}

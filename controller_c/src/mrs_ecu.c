@@ -1,0 +1,130 @@
+#include "mrs_ecu.h"
+
+#include <string.h>
+
+#include "mrs_internal.h"
+
+#define MRS_ECU_MAGIC 0x4D525345u /* "MRSE" */
+
+void mrs_ecu_params_default_f32(mrs_ecu_params_f32 *p)
+{
+    if (p == NULL) {
+        return;
+    }
+    p->dt = MRS_ECU_DEFAULT_DT;
+    p->v_failsafe = MRS_ECU_DEFAULT_FAILSAFE_V;
+    mrs_damper_params_default_f32(&p->damper);
+    mrs_smc_params_default_f32(&p->smc);
+    mrs_vlaw_params_default_f32(&p->vlaw);
+    mrs_est_params_default_f32(&p->est);
+}
+
+mrs_status_t mrs_ecu_validate_f32(const mrs_ecu_params_f32 *p)
+{
+    if (p == NULL) {
+        return MRS_ERR_NULL;
+    }
+    if (!mrs_finite(p->dt) || !(p->dt > 0.0f) || p->dt > MRS_DT_MAX) {
+        return MRS_ERR_DT;
+    }
+    mrs_status_t st = mrs_damper_validate_f32(&p->damper);
+    if (st == MRS_OK) {
+        st = mrs_smc_validate_f32(&p->smc, p->dt);
+    }
+    if (st == MRS_OK) {
+        st = mrs_vlaw_validate_f32(&p->vlaw);
+    }
+    if (st == MRS_OK) {
+        st = mrs_est_validate_f32(&p->est, p->dt);
+    }
+    if (st == MRS_OK && (!mrs_finite(p->v_failsafe) || p->v_failsafe < p->vlaw.vmin ||
+                         p->v_failsafe > p->vlaw.vmax)) {
+        st = MRS_ERR_ECU_FAILSAFE_V;
+    }
+    return st;
+}
+
+mrs_status_t mrs_ecu_init_f32(mrs_ecu_f32 *S, const mrs_ecu_params_f32 *p)
+{
+    if (S == NULL) {
+        return MRS_ERR_NULL;
+    }
+    memset(S, 0, sizeof *S);
+    mrs_status_t st = mrs_ecu_validate_f32(p);
+    if (st == MRS_OK) {
+        S->p = *p;
+        st = mrs_damper_init_f32(&S->damper, &p->damper);
+    }
+    if (st == MRS_OK) {
+        st = mrs_smc_init_f32(&S->smc, &p->smc, p->dt);
+    }
+    if (st == MRS_OK) {
+        st = mrs_est_init_f32(&S->est, &p->est, p->dt);
+    }
+    if (st != MRS_OK) {
+        memset(S, 0, sizeof *S);
+        return st;
+    }
+    S->v_prev = p->v_failsafe;
+    S->magic = MRS_ECU_MAGIC;
+    return MRS_OK;
+}
+
+void mrs_ecu_reset_f32(mrs_ecu_f32 *S)
+{
+    if (S == NULL || S->magic != MRS_ECU_MAGIC) {
+        return;
+    }
+    mrs_smc_reset_f32(&S->smc);
+    mrs_est_reset_f32(&S->est);
+    S->v_prev = S->p.v_failsafe;
+}
+
+static bool meas_finite(const mrs_meas_f32 *m, bool use_stroke)
+{
+    return mrs_finite(m->body_acc) && mrs_finite(m->wheel_acc) &&
+           (!use_stroke || !m->stroke_valid || mrs_finite(m->stroke));
+}
+
+void mrs_ecu_step_f32(mrs_ecu_f32 *S, const mrs_meas_f32 *m, mrs_ecu_out_f32 *out)
+{
+    mrs_ecu_out_f32 o;
+    memset(&o, 0, sizeof o);
+
+    if (S == NULL || S->magic != MRS_ECU_MAGIC) {
+        o.flags = MRS_FLAG_NOT_INITIALISED; /* voltage stays 0 V: coil off */
+    } else if (m == NULL || !meas_finite(m, S->p.est.use_stroke)) {
+        o.flags = MRS_FLAG_INPUT_INVALID;
+        o.voltage = S->p.v_failsafe;
+        S->v_prev = o.voltage;
+    } else {
+        const mrs_vlaw_params_f32 *vl = &S->p.vlaw;
+        mrs_est_step_f32(&S->est, m);
+        o.body_vel = S->est.body.vel;
+        o.stroke_vel = S->est.xd;
+        o.sgn_xdd = S->est.sgn_xdd;
+        o.fc = mrs_smc_step_f32(&S->smc, o.body_vel, S->est.body.acc);
+        o.s = S->smc.s;
+        o.sdot = S->smc.sdot;
+        /* fd is not measured: the embedded model estimates it at the voltage
+         * the coil holds now, the one commanded last tick. */
+        o.fd_est = mrs_damper_force_f32(&S->damper, o.stroke_vel, o.sgn_xdd, S->v_prev);
+        const float demand = mrs_vlaw_demand_f32(vl, o.fc, o.fd_est);
+        o.voltage = mrs_clip_f32(demand, vl->vmin, vl->vmax);
+        if (!(demand >= vl->vmin && demand <= vl->vmax)) {
+            o.flags |= MRS_FLAG_VOLTAGE_CLIPPED;
+        }
+        if (!mrs_finite(demand) || !mrs_finite(S->est.xd) || !mrs_finite(S->smc.sdot)) {
+            /* Finite but extreme inputs overflowed a filter: restart the
+             * filters rather than carry Inf/NaN into every later tick. */
+            mrs_est_reset_f32(&S->est);
+            mrs_smc_reset_f32(&S->smc);
+            o.flags |= MRS_FLAG_STATE_RESET;
+            o.voltage = S->p.v_failsafe;
+        }
+        S->v_prev = o.voltage;
+    }
+    if (out != NULL) {
+        *out = o;
+    }
+}

@@ -1,0 +1,32 @@
+/* Helpers shared by the firmware modules; not part of the public API. */
+#ifndef MRS_INTERNAL_H
+#define MRS_INTERNAL_H
+
+#include <math.h>
+#include <stddef.h>
+
+#include "mrs_types.h"
+
+#define MRS_PI_F     3.14159265358979f
+#define MRS_TWO_PI_F 6.28318530717959f
+
+static inline bool mrs_finite(float x) { return isfinite(x) != 0; }
+
+/* A filter corner must be finite, positive and below Nyquist. */
+static inline bool mrs_corner_ok(float hz, float dt)
+{
+    return mrs_finite(hz) && hz > 0.0f && hz < 0.5f / dt;
+}
+
+/* Pole of a first-order discrete filter at corner hz: exp(-2 pi hz dt). */
+static inline float mrs_pole(float hz, float dt)
+{
+    return expf(-MRS_TWO_PI_F * hz * dt);
+}
+
+static inline float mrs_sign(float x)
+{
+    return (x > 0.0f) ? 1.0f : ((x < 0.0f) ? -1.0f : 0.0f);
+}
+
+#endif /* MRS_INTERNAL_H */
