@@ -17,6 +17,12 @@ FW_HDRS := $(wildcard controller_c/include/*.h controller_c/src/*.h)
 FW_WARN   := -std=c11 -Wall -Wextra -Wconversion -Wdouble-promotion -Wshadow \
              -Wstrict-prototypes -Wmissing-prototypes -pedantic -Werror
 FW_INC    := -Icontroller_c/include
+# Optional header predefining MRS_*_DEFAULT_* (e.g. written by `python -m sim fit`).
+FW_CONFIG ?=
+ifneq ($(strip $(FW_CONFIG)),)
+FW_INC    += -include $(abspath $(FW_CONFIG))
+FW_HDRS   += $(FW_CONFIG)
+endif
 
 # ---- host build (for the Python bindings and host tests) ----
 HOST_CC     ?= cc

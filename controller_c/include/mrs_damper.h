@@ -17,25 +17,63 @@
 extern "C" {
 #endif
 
-/* RD-1005 defaults: the reading of eqs. (3)-(4) in docs/physics.md. */
+/* RD-1005 defaults: the reading of eqs. (3)-(4) in docs/physics.md. Every
+ * MRS_*_DEFAULT_* macro may be predefined by a configuration header (make
+ * FW_CONFIG=file.h; `python -m sim fit` writes one) to build other defaults. */
+#ifndef MRS_DAMPER_DEFAULT_CB
 #define MRS_DAMPER_DEFAULT_CB        247.0f   /* N s/m */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_F0_A
 #define MRS_DAMPER_DEFAULT_F0_A      1.51f    /* N (uncertain print, ~1.5 N) */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_F0_B
 #define MRS_DAMPER_DEFAULT_F0_B      0.34f
+#endif
+#ifndef MRS_DAMPER_DEFAULT_F0_C
 #define MRS_DAMPER_DEFAULT_F0_C      1.04f    /* 1/V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_F0_D
 #define MRS_DAMPER_DEFAULT_F0_D      0.0f     /* V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_FY_A
 #define MRS_DAMPER_DEFAULT_FY_A      710.0f   /* N */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_FY_B
 #define MRS_DAMPER_DEFAULT_FY_B      1.0f
+#endif
+#ifndef MRS_DAMPER_DEFAULT_FY_C
 #define MRS_DAMPER_DEFAULT_FY_C      1.1f     /* 1/V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_FY_D
 #define MRS_DAMPER_DEFAULT_FY_D      2.3f     /* V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_K_A
 #define MRS_DAMPER_DEFAULT_K_A       40.0f    /* s/m */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_K_B
 #define MRS_DAMPER_DEFAULT_K_B       1.81f
+#endif
+#ifndef MRS_DAMPER_DEFAULT_K_C
 #define MRS_DAMPER_DEFAULT_K_C       0.2f     /* 1/V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_K_D
 #define MRS_DAMPER_DEFAULT_K_D       0.0f     /* V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_XD0
 #define MRS_DAMPER_DEFAULT_XD0       0.0725f  /* m/s */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_G_K2
 #define MRS_DAMPER_DEFAULT_G_K2      500.0f
+#endif
+#ifndef MRS_DAMPER_DEFAULT_G_A2
 #define MRS_DAMPER_DEFAULT_G_A2      0.00001f /* 1/V: as printed, g(V) ~ 1 */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_G_I0
 #define MRS_DAMPER_DEFAULT_G_I0      0.1375f  /* V */
+#endif
+#ifndef MRS_DAMPER_DEFAULT_G_P
 #define MRS_DAMPER_DEFAULT_G_P       0.16f
+#endif
 
 typedef enum {
     MRS_DAMPER_EQ1 = 1, /* algebraic model, eq. (1) */
@@ -80,6 +118,11 @@ mrs_status_t mrs_damper_init_f32(mrs_damper_f32 *S, const mrs_damper_params_f32 
 
 /* Damper force, N. Only the sign of sgn_xdd is used (zero: no hysteresis). */
 float mrs_damper_force_f32(const mrs_damper_f32 *S, float xd, float sgn_xdd, float v);
+
+/* n forces at once (batch evaluation for fitting and plots): out[i] is the
+ * force at xd[i], sgn_xdd[i], v[i]. */
+void mrs_damper_force_batch_f32(const mrs_damper_f32 *S, uint32_t n, const float *xd,
+                                const float *sgn_xdd, const float *v, float *out);
 
 /* The voltage function g(V) of the instance's model (1 for eq. 1). */
 float mrs_damper_gain_f32(const mrs_damper_f32 *S, float v);

@@ -20,8 +20,12 @@
 extern "C" {
 #endif
 
+#ifndef MRS_ECU_DEFAULT_DT
 #define MRS_ECU_DEFAULT_DT         0.001f /* s: 1 kHz control tick */
+#endif
+#ifndef MRS_ECU_DEFAULT_FAILSAFE_V
 #define MRS_ECU_DEFAULT_FAILSAFE_V 0.0f   /* V: passive, coil off */
+#endif
 #define MRS_DT_MAX                 0.1f   /* s: slowest tick accepted */
 
 /* Diagnostic flags of one tick (mrs_ecu_out_f32.flags). */

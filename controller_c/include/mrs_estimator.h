@@ -22,10 +22,18 @@
 extern "C" {
 #endif
 
+#ifndef MRS_EST_DEFAULT_HP_HZ
 #define MRS_EST_DEFAULT_HP_HZ        0.1f  /* Hz */
+#endif
+#ifndef MRS_EST_DEFAULT_XDD_LP_HZ
 #define MRS_EST_DEFAULT_XDD_LP_HZ    50.0f /* Hz */
+#endif
+#ifndef MRS_EST_DEFAULT_BLEND_HZ
 #define MRS_EST_DEFAULT_BLEND_HZ     2.0f  /* Hz */
+#endif
+#ifndef MRS_EST_DEFAULT_DEADBAND
 #define MRS_EST_DEFAULT_DEADBAND     0.1f  /* m/s^2 */
+#endif
 
 typedef struct {
     float hp_hz;        /* band-limited integrator corner */

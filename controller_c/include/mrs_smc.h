@@ -18,10 +18,18 @@ extern "C" {
 #endif
 
 /* Table 1; c0 keeps the printed sign (see docs/physics.md). */
+#ifndef MRS_SMC_DEFAULT_C0
 #define MRS_SMC_DEFAULT_C0            (-5000.0f)  /* N */
+#endif
+#ifndef MRS_SMC_DEFAULT_DELTA
 #define MRS_SMC_DEFAULT_DELTA         28.1569f    /* m/s^2 */
+#endif
+#ifndef MRS_SMC_DEFAULT_LAMBDA
 #define MRS_SMC_DEFAULT_LAMBDA        10.6341f    /* 1/s */
+#endif
+#ifndef MRS_SMC_DEFAULT_SDOT_FILTER_HZ
 #define MRS_SMC_DEFAULT_SDOT_FILTER_HZ 30.0f      /* ds/dt low-pass corner */
+#endif
 
 typedef struct {
     float c0;             /* N, signed */

@@ -44,6 +44,10 @@ typedef enum {
 /* Constant name of a status code ("MRS_ERR_DT"), for logs and bindings. */
 const char *mrs_status_name(mrs_status_t status);
 
+/* What the code means, starting with the parameter it names
+ * ("dt: step not finite or not in (0, 0.1] s"). */
+const char *mrs_status_message(mrs_status_t status);
+
 #ifdef __cplusplus
 }
 #endif

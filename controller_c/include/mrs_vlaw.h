@@ -17,10 +17,18 @@ extern "C" {
 
 #define MRS_COIL_VOLTAGE_RATING 12.0f  /* RD-1005 coil, V: no Vmax above it */
 
+#ifndef MRS_VLAW_DEFAULT_G
 #define MRS_VLAW_DEFAULT_G     0.0038f /* V/N */
+#endif
+#ifndef MRS_VLAW_DEFAULT_B
 #define MRS_VLAW_DEFAULT_B     1.0f
+#endif
+#ifndef MRS_VLAW_DEFAULT_VMIN
 #define MRS_VLAW_DEFAULT_VMIN  0.0f    /* V */
+#endif
+#ifndef MRS_VLAW_DEFAULT_VMAX
 #define MRS_VLAW_DEFAULT_VMAX  2.0f    /* V */
+#endif
 
 typedef struct {
     float g;     /* V/N */

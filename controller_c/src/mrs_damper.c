@@ -112,3 +112,11 @@ float mrs_damper_force_f32(const mrs_damper_f32 *S, float xd, float sgn_xdd, flo
                         atanf(sigmoid(&p->k, v) * (xd + p->xd0 * sg));
     return mrs_damper_gain_f32(S, v) * f;
 }
+
+void mrs_damper_force_batch_f32(const mrs_damper_f32 *S, uint32_t n, const float *xd,
+                                const float *sgn_xdd, const float *v, float *out)
+{
+    for (uint32_t i = 0; i < n; ++i) {
+        out[i] = mrs_damper_force_f32(S, xd[i], sgn_xdd[i], v[i]);
+    }
+}

@@ -2,37 +2,49 @@
 
 #include <stddef.h>
 
-static const char *const status_names[MRS_ERR__COUNT] = {
-    [MRS_OK] = "MRS_OK",
-    [MRS_ERR_NULL] = "MRS_ERR_NULL",
-    [MRS_ERR_DT] = "MRS_ERR_DT",
-    [MRS_ERR_DAMPER_MODEL] = "MRS_ERR_DAMPER_MODEL",
-    [MRS_ERR_DAMPER_CB] = "MRS_ERR_DAMPER_CB",
-    [MRS_ERR_DAMPER_F0] = "MRS_ERR_DAMPER_F0",
-    [MRS_ERR_DAMPER_FY] = "MRS_ERR_DAMPER_FY",
-    [MRS_ERR_DAMPER_K] = "MRS_ERR_DAMPER_K",
-    [MRS_ERR_DAMPER_XD0] = "MRS_ERR_DAMPER_XD0",
-    [MRS_ERR_DAMPER_GV] = "MRS_ERR_DAMPER_GV",
-    [MRS_ERR_SMC_C0] = "MRS_ERR_SMC_C0",
-    [MRS_ERR_SMC_DELTA] = "MRS_ERR_SMC_DELTA",
-    [MRS_ERR_SMC_LAMBDA] = "MRS_ERR_SMC_LAMBDA",
-    [MRS_ERR_SMC_SDOT_FILTER] = "MRS_ERR_SMC_SDOT_FILTER",
-    [MRS_ERR_VLAW_G] = "MRS_ERR_VLAW_G",
-    [MRS_ERR_VLAW_B] = "MRS_ERR_VLAW_B",
-    [MRS_ERR_VLAW_VMIN] = "MRS_ERR_VLAW_VMIN",
-    [MRS_ERR_VLAW_VMAX] = "MRS_ERR_VLAW_VMAX",
-    [MRS_ERR_EST_HP] = "MRS_ERR_EST_HP",
-    [MRS_ERR_EST_XDD_LP] = "MRS_ERR_EST_XDD_LP",
-    [MRS_ERR_EST_BLEND] = "MRS_ERR_EST_BLEND",
-    [MRS_ERR_EST_DEADBAND] = "MRS_ERR_EST_DEADBAND",
-    [MRS_ERR_ECU_FAILSAFE_V] = "MRS_ERR_ECU_FAILSAFE_V",
+typedef struct {
+    const char *name;
+    const char *message;
+} status_text;
+
+/* One row per code; the message starts with the parameter's path in
+ * mrs_ecu_params_f32, which the bindings use to name it. */
+static const status_text status_texts[MRS_ERR__COUNT] = {
+    [MRS_OK] = {"MRS_OK", "ok"},
+    [MRS_ERR_NULL] = {"MRS_ERR_NULL", "pointer: NULL argument"},
+    [MRS_ERR_DT] = {"MRS_ERR_DT", "dt: step not finite or not in (0, 0.1] s"},
+    [MRS_ERR_DAMPER_MODEL] = {"MRS_ERR_DAMPER_MODEL", "damper.model: not MRS_DAMPER_EQ1 or MRS_DAMPER_EQ2"},
+    [MRS_ERR_DAMPER_CB] = {"MRS_ERR_DAMPER_CB", "damper.cb: not finite or negative"},
+    [MRS_ERR_DAMPER_F0] = {"MRS_ERR_DAMPER_F0", "damper.f0: sigmoid needs finite a, b, c >= 0 and finite d"},
+    [MRS_ERR_DAMPER_FY] = {"MRS_ERR_DAMPER_FY", "damper.fy: sigmoid needs finite a, b, c >= 0 and finite d"},
+    [MRS_ERR_DAMPER_K] = {"MRS_ERR_DAMPER_K", "damper.k: sigmoid needs finite a, b, c >= 0 and finite d"},
+    [MRS_ERR_DAMPER_XD0] = {"MRS_ERR_DAMPER_XD0", "damper.xd0: not finite or negative"},
+    [MRS_ERR_DAMPER_GV] = {"MRS_ERR_DAMPER_GV", "damper.g_k2/g_a2/g_i0/g_p: g(V) needs k2, a2 (<= 5), p (<= 10) >= 0, |I0| <= 20 and h(0) > 0"},
+    [MRS_ERR_SMC_C0] = {"MRS_ERR_SMC_C0", "smc.c0: not finite or zero"},
+    [MRS_ERR_SMC_DELTA] = {"MRS_ERR_SMC_DELTA", "smc.delta: not finite or <= 0"},
+    [MRS_ERR_SMC_LAMBDA] = {"MRS_ERR_SMC_LAMBDA", "smc.lambda: not finite or <= 0"},
+    [MRS_ERR_SMC_SDOT_FILTER] = {"MRS_ERR_SMC_SDOT_FILTER", "smc.sdot_filter_hz: not in (0, 0.5/dt)"},
+    [MRS_ERR_VLAW_G] = {"MRS_ERR_VLAW_G", "vlaw.g: not finite or <= 0"},
+    [MRS_ERR_VLAW_B] = {"MRS_ERR_VLAW_B", "vlaw.b: not finite or <= 0"},
+    [MRS_ERR_VLAW_VMIN] = {"MRS_ERR_VLAW_VMIN", "vlaw.vmin: not finite or negative"},
+    [MRS_ERR_VLAW_VMAX] = {"MRS_ERR_VLAW_VMAX", "vlaw.vmax: not finite, <= vmin or above the 12 V coil rating"},
+    [MRS_ERR_EST_HP] = {"MRS_ERR_EST_HP", "est.hp_hz: not in (0, 0.5/dt)"},
+    [MRS_ERR_EST_XDD_LP] = {"MRS_ERR_EST_XDD_LP", "est.xdd_lp_hz: not in (0, 0.5/dt)"},
+    [MRS_ERR_EST_BLEND] = {"MRS_ERR_EST_BLEND", "est.blend_hz: not in (0, 0.5/dt)"},
+    [MRS_ERR_EST_DEADBAND] = {"MRS_ERR_EST_DEADBAND", "est.deadband: not finite or negative"},
+    [MRS_ERR_ECU_FAILSAFE_V] = {"MRS_ERR_ECU_FAILSAFE_V", "v_failsafe: not finite or outside [vlaw.vmin, vlaw.vmax]"},
 };
 
-const char *mrs_status_name(mrs_status_t status)
+static const status_text *lookup(mrs_status_t status)
 {
+    static const status_text unknown = {"MRS_ERR_UNKNOWN", "unknown status code"};
     const unsigned idx = (unsigned)status;
-    if (idx >= (unsigned)MRS_ERR__COUNT || status_names[idx] == NULL) {
-        return "MRS_ERR_UNKNOWN";
+    if (idx >= (unsigned)MRS_ERR__COUNT || status_texts[idx].name == NULL) {
+        return &unknown;
     }
-    return status_names[idx];
+    return &status_texts[idx];
 }
+
+const char *mrs_status_name(mrs_status_t status) { return lookup(status)->name; }
+
+const char *mrs_status_message(mrs_status_t status) { return lookup(status)->message; }
