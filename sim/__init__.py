@@ -1,0 +1,1 @@
+"""Quarter-car simulation around the MR damper firmware."""
