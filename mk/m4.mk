@@ -1,0 +1,50 @@
+# Cortex-M4F under qemu: golden-vector program, cost per control tick.
+#   make m4-elf    the mps2-an386 test program (links $(M4_LIB) as built above)
+#   make fw-cost   instructions per tick on target and host, flash/RAM/stack,
+#                  written to $(BUILD)/bench/fw_cost.json
+
+M4_GOLDEN_DIR := $(BUILD)/m4/golden
+M4_GOLDEN     := $(M4_GOLDEN_DIR)/vectors.h
+M4_TGT_DIR    := $(BUILD)/m4/target
+M4_TGT_SRCS   := $(wildcard controller_c/target/*.c)
+M4_TGT_HDRS   := $(wildcard controller_c/target/*.h)
+M4_TGT_OBJS   := $(patsubst controller_c/target/%.c,$(M4_TGT_DIR)/%.o,$(M4_TGT_SRCS))
+M4_TGT_LD     := controller_c/target/mps2_an386.ld
+M4_ELF        := $(M4_TGT_DIR)/mrs_golden.elf
+# The board program only: the library itself is $(M4_LIB), built with M4_CFLAGS.
+M4_TGT_CFLAGS := $(FW_WARN) $(FW_INC) $(M4_FLAGS) -O2 --specs=rdimon.specs \
+                 -Icontroller_c/target -I$(M4_GOLDEN_DIR)
+# Same sources and flags as $(M4_LIB), plus a call graph with stack sizes
+# (GCC's -fcallgraph-info); these objects are only read, never linked.
+M4_CG_DIR     := $(BUILD)/m4/callgraph
+M4_CG         := $(patsubst controller_c/src/%.c,$(M4_CG_DIR)/%.ci,$(FW_SRCS))
+HOSTCOST_DIR  := $(BUILD)/host_cost
+HOSTCOST_BIN  := $(HOSTCOST_DIR)/driver
+
+$(M4_GOLDEN): bench/m4/golden.py $(BINDING_STAMP)
+	$(PY) -m bench.m4.golden --out $(M4_GOLDEN_DIR)
+
+$(M4_TGT_DIR)/%.o: controller_c/target/%.c $(M4_TGT_HDRS) $(FW_HDRS) $(M4_GOLDEN)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M4_TGT_CFLAGS) -c $< -o $@
+
+$(M4_ELF): $(M4_TGT_OBJS) $(M4_LIB) $(M4_TGT_LD)
+	$(ARM_CC) $(M4_FLAGS) --specs=rdimon.specs -T $(M4_TGT_LD) -Wl,--gc-sections \
+	  -Wl,-Map=$(M4_TGT_DIR)/mrs_golden.map $(M4_TGT_OBJS) $(M4_LIB) -lm -o $@
+
+$(M4_CG_DIR)/%.ci: controller_c/src/%.c $(FW_HDRS)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(M4_CFLAGS) -fcallgraph-info=su -c $< -o $(M4_CG_DIR)/$*.o
+
+$(HOSTCOST_BIN): bench/host_cost/driver.c $(HOST_LIB) $(M4_GOLDEN)
+	@mkdir -p $(@D)
+	$(HOST_CC) $(FW_WARN) $(FW_INC) -I$(M4_GOLDEN_DIR) -O2 -g $< $(HOST_LIB) -lm -o $@
+
+m4-elf: $(M4_ELF)
+
+fw-cost: firmware $(M4_ELF) $(M4_CG) $(HOSTCOST_BIN)
+	$(PY) -m bench.m4.run --elf $(M4_ELF) --golden $(M4_GOLDEN_DIR) \
+	  --callgraph $(M4_CG_DIR) --lib $(M4_LIB) --map $(M4_TGT_DIR)/mrs_golden.map \
+	  --host-driver $(HOSTCOST_BIN) --out $(BUILD)/bench/fw_cost.json
+
+.PHONY: m4-elf fw-cost
