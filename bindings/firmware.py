@@ -41,18 +41,18 @@ def struct_to_dict(cdata) -> dict:
     return out
 
 
-def set_fields(cdata, overrides: dict) -> None:
+def set_fields(cdata, overrides: dict, _prefix: str = "") -> None:
     """Write overrides into a C struct: nested dicts or dotted names ("smc.c0")."""
     for key, value in overrides.items():
         head, _, rest = key.partition(".")
         fields = dict(ffi.typeof(cdata).fields)
         if head not in fields:
-            raise KeyError(f"no parameter '{key}' in {ffi.typeof(cdata).cname}; "
+            raise KeyError(f"no parameter '{_prefix}{key}' in {ffi.typeof(cdata).cname}; "
                            f"known: {', '.join(sorted(fields))}")
         if rest:
-            set_fields(getattr(cdata, head), {rest: value})
+            set_fields(getattr(cdata, head), {rest: value}, f"{_prefix}{head}.")
         elif isinstance(value, dict):
-            set_fields(getattr(cdata, head), value)
+            set_fields(getattr(cdata, head), value, f"{_prefix}{head}.")
         else:
             setattr(cdata, head, value)
 
@@ -148,13 +148,14 @@ class Damper:
 
     def force(self, xd, sgn_xdd, v) -> np.ndarray:
         """Force (N) at stroke rate xd, sign of stroke acceleration and voltage."""
-        xd, sg, vv = (np.ascontiguousarray(a, dtype=np.float32)
-                      for a in np.broadcast_arrays(xd, sgn_xdd, v))
+        arrays = np.broadcast_arrays(xd, sgn_xdd, v)
+        shape = arrays[0].shape
+        xd, sg, vv = (np.ascontiguousarray(a, dtype=np.float32).ravel() for a in arrays)
         out = np.empty(xd.shape, dtype=np.float32)
         lib.mrs_damper_force_batch_f32(
             self._state, xd.size, ffi.from_buffer("float[]", xd), ffi.from_buffer("float[]", sg),
             ffi.from_buffer("float[]", vv), ffi.from_buffer("float[]", out))
-        return out
+        return out.reshape(shape)
 
     def gain(self, v: float) -> float:
         return lib.mrs_damper_gain_f32(self._state, v)

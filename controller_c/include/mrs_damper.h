@@ -94,7 +94,9 @@ typedef struct {
     mrs_sigmoid_f32 f0;   /* accumulator preload f0(V), N */
     mrs_sigmoid_f32 fy;   /* yield force fy(V), N */
     mrs_sigmoid_f32 k;    /* shape factor k(V), s/m */
-    float xd0;            /* hysteretic velocity, m/s */
+    float xd0;            /* hysteretic velocity, m/s. Signed: the printed
+                           * eq. (1) has +xd0; xd0 < 0 turns the F-v loop the
+                           * other way (see docs/physics.md) */
     float g_k2;           /* eq. (2): g(V) constants, used by MRS_DAMPER_EQ2 */
     float g_a2;
     float g_i0;

@@ -5,8 +5,9 @@
  *
  * One instance per corner; all state lives in the caller's struct. A step on
  * an instance whose init failed (or never ran) commands 0 V, the coil off,
- * which is always inside the limits. A tick with a non-finite measurement
- * commands the fail-safe voltage and leaves the estimator state untouched. */
+ * which is always inside the limits. A tick with a measurement that is NaN,
+ * Inf or beyond its plausible range commands the fail-safe voltage and leaves
+ * the estimator state untouched; bounded inputs keep every filter bounded. */
 #ifndef MRS_ECU_H
 #define MRS_ECU_H
 
@@ -27,16 +28,23 @@ extern "C" {
 #define MRS_ECU_DEFAULT_FAILSAFE_V 0.0f   /* V: passive, coil off */
 #endif
 #define MRS_DT_MAX                 0.1f   /* s: slowest tick accepted */
+#ifndef MRS_ECU_DEFAULT_ACC_LIMIT
+#define MRS_ECU_DEFAULT_ACC_LIMIT  1000.0f /* m/s^2: ~100 g, beyond any wheel hop */
+#endif
+#ifndef MRS_ECU_DEFAULT_STROKE_LIMIT
+#define MRS_ECU_DEFAULT_STROKE_LIMIT 0.5f  /* m: far beyond the 52 mm RD-1005 stroke */
+#endif
 
 /* Diagnostic flags of one tick (mrs_ecu_out_f32.flags). */
 #define MRS_FLAG_NOT_INITIALISED  0x01u /* init failed or never ran */
-#define MRS_FLAG_INPUT_INVALID    0x02u /* a measurement was NaN or Inf */
+#define MRS_FLAG_INPUT_INVALID    0x02u /* a measurement was NaN, Inf or implausible */
 #define MRS_FLAG_VOLTAGE_CLIPPED  0x04u /* the law asked beyond [Vmin, Vmax] */
-#define MRS_FLAG_STATE_RESET      0x08u /* filters overflowed and were restarted */
 
 typedef struct {
     float dt;                      /* control tick, s */
     float v_failsafe;              /* V commanded on invalid input */
+    float acc_limit;               /* |acceleration| above this is implausible, m/s^2 */
+    float stroke_limit;            /* |stroke| above this is implausible, m */
     mrs_damper_params_f32 damper;  /* embedded damper model (estimates fd) */
     mrs_smc_params_f32 smc;
     mrs_vlaw_params_f32 vlaw;

@@ -23,7 +23,7 @@ typedef enum {
     MRS_ERR_DAMPER_F0,         /* preload sigmoid f0(V) coefficients invalid */
     MRS_ERR_DAMPER_FY,         /* yield force sigmoid fy(V) coefficients invalid */
     MRS_ERR_DAMPER_K,          /* shape factor sigmoid k(V) coefficients invalid */
-    MRS_ERR_DAMPER_XD0,        /* hysteretic velocity xd0 not finite or < 0 */
+    MRS_ERR_DAMPER_XD0,        /* hysteretic velocity xd0 not finite */
     MRS_ERR_DAMPER_GV,         /* eq. (2) voltage function g(V) constants invalid */
     MRS_ERR_SMC_C0,            /* skyhook gain c0 not finite or zero */
     MRS_ERR_SMC_DELTA,         /* boundary layer delta not finite or <= 0 */
@@ -38,6 +38,8 @@ typedef enum {
     MRS_ERR_EST_BLEND,         /* stroke sensor blend corner not in (0, Nyquist) */
     MRS_ERR_EST_DEADBAND,      /* sgn(xdd) deadband not finite or < 0 */
     MRS_ERR_ECU_FAILSAFE_V,    /* fail-safe voltage outside [Vmin, Vmax] */
+    MRS_ERR_ECU_ACC_LIMIT,     /* plausible acceleration limit not finite or <= 0 */
+    MRS_ERR_ECU_STROKE_LIMIT,  /* plausible stroke limit not finite or <= 0 */
     MRS_ERR__COUNT
 } mrs_status_t;
 

@@ -61,7 +61,7 @@ mrs_status_t mrs_damper_validate_f32(const mrs_damper_params_f32 *p)
     if (!sigmoid_ok(&p->k)) {
         return MRS_ERR_DAMPER_K;
     }
-    if (!mrs_finite(p->xd0) || p->xd0 < 0.0f) {
+    if (!mrs_finite(p->xd0)) {
         return MRS_ERR_DAMPER_XD0;
     }
     if (p->model == MRS_DAMPER_EQ2) {

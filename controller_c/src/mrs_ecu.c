@@ -13,6 +13,8 @@ void mrs_ecu_params_default_f32(mrs_ecu_params_f32 *p)
     }
     p->dt = MRS_ECU_DEFAULT_DT;
     p->v_failsafe = MRS_ECU_DEFAULT_FAILSAFE_V;
+    p->acc_limit = MRS_ECU_DEFAULT_ACC_LIMIT;
+    p->stroke_limit = MRS_ECU_DEFAULT_STROKE_LIMIT;
     mrs_damper_params_default_f32(&p->damper);
     mrs_smc_params_default_f32(&p->smc);
     mrs_vlaw_params_default_f32(&p->vlaw);
@@ -40,6 +42,12 @@ mrs_status_t mrs_ecu_validate_f32(const mrs_ecu_params_f32 *p)
     if (st == MRS_OK && (!mrs_finite(p->v_failsafe) || p->v_failsafe < p->vlaw.vmin ||
                          p->v_failsafe > p->vlaw.vmax)) {
         st = MRS_ERR_ECU_FAILSAFE_V;
+    }
+    if (st == MRS_OK && (!mrs_finite(p->acc_limit) || !(p->acc_limit > 0.0f))) {
+        st = MRS_ERR_ECU_ACC_LIMIT;
+    }
+    if (st == MRS_OK && (!mrs_finite(p->stroke_limit) || !(p->stroke_limit > 0.0f))) {
+        st = MRS_ERR_ECU_STROKE_LIMIT;
     }
     return st;
 }
@@ -80,10 +88,13 @@ void mrs_ecu_reset_f32(mrs_ecu_f32 *S)
     S->v_prev = S->p.v_failsafe;
 }
 
-static bool meas_finite(const mrs_meas_f32 *m, bool use_stroke)
+/* |x| <= limit, false for NaN and Inf. */
+static bool within(float x, float limit) { return x >= -limit && x <= limit; }
+
+static bool meas_plausible(const mrs_ecu_params_f32 *p, const mrs_meas_f32 *m)
 {
-    return mrs_finite(m->body_acc) && mrs_finite(m->wheel_acc) &&
-           (!use_stroke || !m->stroke_valid || mrs_finite(m->stroke));
+    return within(m->body_acc, p->acc_limit) && within(m->wheel_acc, p->acc_limit) &&
+           (!p->est.use_stroke || !m->stroke_valid || within(m->stroke, p->stroke_limit));
 }
 
 void mrs_ecu_step_f32(mrs_ecu_f32 *S, const mrs_meas_f32 *m, mrs_ecu_out_f32 *out)
@@ -93,7 +104,7 @@ void mrs_ecu_step_f32(mrs_ecu_f32 *S, const mrs_meas_f32 *m, mrs_ecu_out_f32 *ou
 
     if (S == NULL || S->magic != MRS_ECU_MAGIC) {
         o.flags = MRS_FLAG_NOT_INITIALISED; /* voltage stays 0 V: coil off */
-    } else if (m == NULL || !meas_finite(m, S->p.est.use_stroke)) {
+    } else if (m == NULL || !meas_plausible(&S->p, m)) {
         o.flags = MRS_FLAG_INPUT_INVALID;
         o.voltage = S->p.v_failsafe;
         S->v_prev = o.voltage;
@@ -113,14 +124,6 @@ void mrs_ecu_step_f32(mrs_ecu_f32 *S, const mrs_meas_f32 *m, mrs_ecu_out_f32 *ou
         o.voltage = mrs_clip_f32(demand, vl->vmin, vl->vmax);
         if (!(demand >= vl->vmin && demand <= vl->vmax)) {
             o.flags |= MRS_FLAG_VOLTAGE_CLIPPED;
-        }
-        if (!mrs_finite(demand) || !mrs_finite(S->est.xd) || !mrs_finite(S->smc.sdot)) {
-            /* Finite but extreme inputs overflowed a filter: restart the
-             * filters rather than carry Inf/NaN into every later tick. */
-            mrs_est_reset_f32(&S->est);
-            mrs_smc_reset_f32(&S->smc);
-            o.flags |= MRS_FLAG_STATE_RESET;
-            o.voltage = S->p.v_failsafe;
         }
         S->v_prev = o.voltage;
     }

@@ -18,7 +18,7 @@ static const status_text status_texts[MRS_ERR__COUNT] = {
     [MRS_ERR_DAMPER_F0] = {"MRS_ERR_DAMPER_F0", "damper.f0: sigmoid needs finite a, b, c >= 0 and finite d"},
     [MRS_ERR_DAMPER_FY] = {"MRS_ERR_DAMPER_FY", "damper.fy: sigmoid needs finite a, b, c >= 0 and finite d"},
     [MRS_ERR_DAMPER_K] = {"MRS_ERR_DAMPER_K", "damper.k: sigmoid needs finite a, b, c >= 0 and finite d"},
-    [MRS_ERR_DAMPER_XD0] = {"MRS_ERR_DAMPER_XD0", "damper.xd0: not finite or negative"},
+    [MRS_ERR_DAMPER_XD0] = {"MRS_ERR_DAMPER_XD0", "damper.xd0: not finite"},
     [MRS_ERR_DAMPER_GV] = {"MRS_ERR_DAMPER_GV", "damper.g_k2/g_a2/g_i0/g_p: g(V) needs k2, a2 (<= 5), p (<= 10) >= 0, |I0| <= 20 and h(0) > 0"},
     [MRS_ERR_SMC_C0] = {"MRS_ERR_SMC_C0", "smc.c0: not finite or zero"},
     [MRS_ERR_SMC_DELTA] = {"MRS_ERR_SMC_DELTA", "smc.delta: not finite or <= 0"},
@@ -33,6 +33,8 @@ static const status_text status_texts[MRS_ERR__COUNT] = {
     [MRS_ERR_EST_BLEND] = {"MRS_ERR_EST_BLEND", "est.blend_hz: not in (0, 0.5/dt)"},
     [MRS_ERR_EST_DEADBAND] = {"MRS_ERR_EST_DEADBAND", "est.deadband: not finite or negative"},
     [MRS_ERR_ECU_FAILSAFE_V] = {"MRS_ERR_ECU_FAILSAFE_V", "v_failsafe: not finite or outside [vlaw.vmin, vlaw.vmax]"},
+    [MRS_ERR_ECU_ACC_LIMIT] = {"MRS_ERR_ECU_ACC_LIMIT", "acc_limit: not finite or <= 0"},
+    [MRS_ERR_ECU_STROKE_LIMIT] = {"MRS_ERR_ECU_STROKE_LIMIT", "stroke_limit: not finite or <= 0"},
 };
 
 static const status_text *lookup(mrs_status_t status)

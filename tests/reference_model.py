@@ -1,0 +1,109 @@
+"""Independent NumPy (float64) reference of the firmware's laws, written from
+the paper (docs/physics.md), used only by tests as an oracle against the C.
+
+It deliberately shares no code with the firmware or its bindings: it takes
+plain parameter dicts (read from the firmware's defaults by the tests, so the
+numbers are the C's) and evaluates the equations in float64.
+"""
+import math
+
+import numpy as np
+
+
+def sigmoid(s, v):
+    """a / (1 + b exp(-c (V - d))) for the dict s = {a, b, c, d}."""
+    return s["a"] / (1.0 + s["b"] * np.exp(-s["c"] * (np.asarray(v, float) - s["d"])))
+
+
+def damper_gain(p, v):
+    """g(V) = h(V)/h(0) of eq. (2); 1 for eq. (1)."""
+    if p["model"] != 2:
+        return np.ones_like(np.asarray(v, float))
+
+    def h(vv):
+        return (1.0 + p["g_k2"] * np.exp(-p["g_a2"] * (vv - p["g_i0"]))) ** (-p["g_p"])
+
+    return h(np.asarray(v, float)) / h(0.0)
+
+
+def damper_force(p, xd, sgn_xdd, v):
+    """Eq. (1) times g(V) for eq. (2)."""
+    xd = np.asarray(xd, float)
+    f1 = (sigmoid(p["f0"], v) + p["cb"] * xd
+          + (2.0 / np.pi) * sigmoid(p["fy"], v)
+          * np.arctan(sigmoid(p["k"], v) * (xd + p["xd0"] * np.sign(sgn_xdd))))
+    return damper_gain(p, v) * f1
+
+
+def smc_law(p, s, sdot):
+    """Eqs. (12)-(14): -c0 tanh(s/delta) while s*ds/dt > 0, else 0."""
+    return np.where(np.asarray(s) * np.asarray(sdot) > 0.0, -p["c0"] * np.tanh(np.asarray(s) / p["delta"]), 0.0)
+
+
+def vlaw(p, fc, fd):
+    """Eqs. (15)-(17), clipped to [vmin, vmax]."""
+    v = p["g"] * (np.asarray(fc, float) - p["b"] * np.asarray(fd, float)) * np.sign(fd)
+    return np.clip(v, p["vmin"], p["vmax"])
+
+
+class SmcRef:
+    """s = z2dd + lambda z2d; ds/dt by a low-passed backward difference."""
+
+    def __init__(self, p, dt):
+        self.p, self.dt = p, dt
+        self.alpha = 1.0 - math.exp(-2.0 * math.pi * p["sdot_filter_hz"] * dt)
+        self.s, self.sdot, self.primed = 0.0, 0.0, False
+
+    def step(self, vel, acc):
+        s = acc + self.p["lambda"] * vel
+        if self.primed:
+            self.sdot += self.alpha * ((s - self.s) / self.dt - self.sdot)
+        self.s, self.primed = s, True
+        return float(smc_law(self.p, self.s, self.sdot))
+
+
+class EstimatorRef:
+    """High-pass + leaky integrator per signal; sgn(xdd) with a deadband.
+    Without a stroke sensor only (the ECU default)."""
+
+    def __init__(self, p, dt):
+        self.p, self.dt = p, dt
+        self.a = math.exp(-2.0 * math.pi * p["hp_hz"] * dt)
+        self.a_lp = 1.0 - math.exp(-2.0 * math.pi * p["xdd_lp_hz"] * dt)
+        self.u = None
+        self.acc = np.zeros(2)   # high-passed body acc, stroke acc
+        self.vel = np.zeros(2)
+        self.xdd_lp, self.sgn = 0.0, 0.0
+
+    def step(self, body_acc, wheel_acc):
+        u = np.array([body_acc, body_acc - wheel_acc])
+        if self.u is None:
+            self.u = u
+        self.acc = self.a * (self.acc + u - self.u)
+        self.u = u
+        self.vel = self.a * self.vel + self.dt * self.acc
+        self.xdd_lp += self.a_lp * (self.acc[1] - self.xdd_lp)
+        if self.xdd_lp > self.p["deadband"]:
+            self.sgn = 1.0
+        elif self.xdd_lp < -self.p["deadband"]:
+            self.sgn = -1.0
+
+
+class EcuRef:
+    """The ECU composition: estimator -> SMC -> damper model at the last
+    voltage -> voltage law."""
+
+    def __init__(self, params):
+        self.p = params
+        self.est = EstimatorRef(params["est"], params["dt"])
+        self.smc = SmcRef(params["smc"], params["dt"])
+        self.v_prev = params["v_failsafe"]
+
+    def step(self, body_acc, wheel_acc):
+        self.est.step(body_acc, wheel_acc)
+        fc = self.smc.step(self.est.vel[0], self.est.acc[0])
+        fd = float(damper_force(self.p["damper"], self.est.vel[1], self.est.sgn, self.v_prev))
+        v = float(vlaw(self.p["vlaw"], fc, fd))
+        self.v_prev = v
+        return {"voltage": v, "fc": fc, "fd_est": fd, "s": self.smc.s, "sdot": self.smc.sdot,
+                "body_vel": self.est.vel[0], "stroke_vel": self.est.vel[1], "sgn_xdd": self.est.sgn}
