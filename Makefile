@@ -76,9 +76,7 @@ firmware: $(M4_LIB)
 	$(ARM_SIZE) -t $(M4_LIB) | tee $(BUILD)/m4/size.txt
 	cat $(BUILD)/m4/*.su | sort -t$$'\t' -k2 -n -r > $(BUILD)/m4/stack.txt
 	@echo "per-function stack (bytes), largest first:"; head -n 12 $(BUILD)/m4/stack.txt
-	@if $(ARM_NM) $(M4_LIB) | grep -E '__aeabi_d|__aeabi_[fi]2d|__extendsfdf2' ; then \
-	  echo "FAIL: the firmware references double-precision helpers (above)"; exit 1; \
-	else echo "OK: no double-precision helpers referenced"; fi
+	tools/check_no_double.sh $(M4_LIB) $(ARM_NM)
 
 # ---- tests and demo ----
 test: all

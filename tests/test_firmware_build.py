@@ -1,0 +1,50 @@
+"""The Cortex-M4F build's guard against double precision can fail, and the
+real library passes it."""
+import os
+import shutil
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ARM_CC = shutil.which("arm-none-eabi-gcc")
+M4 = ["-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-O2"]
+
+if ARM_CC is None:
+    if os.environ.get("MRS_REQUIRE_TOOLS") == "1":
+        pytest.fail("arm-none-eabi-gcc is required here (MRS_REQUIRE_TOOLS=1)", pytrace=False)
+    pytest.skip("arm-none-eabi-gcc not installed: apt-get install gcc-arm-none-eabi "
+                "libnewlib-arm-none-eabi", allow_module_level=True)
+
+
+def check(lib):
+    return subprocess.run([os.path.join(ROOT, "tools/check_no_double.sh"), lib],
+                          capture_output=True, text=True)
+
+
+def build_lib(tmp_path, source):
+    src = tmp_path / "x.c"
+    src.write_text(source)
+    obj, lib = tmp_path / "x.o", tmp_path / "libx.a"
+    subprocess.run([ARM_CC, *M4, "-c", str(src), "-o", str(obj)], check=True)
+    subprocess.run(["arm-none-eabi-ar", "rcs", str(lib), str(obj)], check=True)
+    return str(lib)
+
+
+def test_guard_catches_double_arithmetic(tmp_path):
+    lib = build_lib(tmp_path, "double twice(double x) { return x * 2.5; }\n"
+                              "float widen(float x) { return (float)((double)x / 3.0); }\n")
+    res = check(lib)
+    assert res.returncode == 1 and "__aeabi_d" in res.stdout
+
+
+def test_guard_passes_single_precision(tmp_path):
+    lib = build_lib(tmp_path, "float half(float x) { return x * 0.5f; }\n")
+    assert check(lib).returncode == 0
+
+
+def test_firmware_library_has_no_double():
+    subprocess.run(["make", "-s", "build/m4/libmrsusp.a"], cwd=ROOT, check=True,
+                   stdout=subprocess.DEVNULL)
+    res = check(os.path.join(ROOT, "build/m4/libmrsusp.a"))
+    assert res.returncode == 0, res.stdout
