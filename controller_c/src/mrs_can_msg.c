@@ -1,0 +1,51 @@
+/* Message table of the CAN contract: identifiers and E2E Data IDs. */
+#include "mrs_can.h"
+
+uint32_t mrs_can_msg_id(mrs_can_msg_t msg)
+{
+    switch (msg) {
+    case MRS_CAN_MSG_COMMAND:
+        return MRS_CAN_ID_COMMAND;
+    case MRS_CAN_MSG_SENSOR_FL:
+    case MRS_CAN_MSG_SENSOR_FR:
+    case MRS_CAN_MSG_SENSOR_RL:
+    case MRS_CAN_MSG_SENSOR_RR:
+        return MRS_CAN_ID_SENSOR_BASE + (uint32_t)(msg - MRS_CAN_MSG_SENSOR_FL);
+    case MRS_CAN_MSG_STATUS_FL:
+    case MRS_CAN_MSG_STATUS_FR:
+    case MRS_CAN_MSG_STATUS_RL:
+    case MRS_CAN_MSG_STATUS_RR:
+        return MRS_CAN_ID_STATUS_BASE + (uint32_t)(msg - MRS_CAN_MSG_STATUS_FL);
+    case MRS_CAN_MSG__COUNT:
+    default:
+        return 0u;
+    }
+}
+
+mrs_can_msg_t mrs_can_msg_from_id(uint32_t id)
+{
+    if (id == MRS_CAN_ID_COMMAND) {
+        return MRS_CAN_MSG_COMMAND;
+    }
+    /* Unsigned subtraction: ids below a base wrap to large values. */
+    if (id - (uint32_t)MRS_CAN_ID_SENSOR_BASE < (uint32_t)MRS_CAN_CORNERS) {
+        return (mrs_can_msg_t)((uint32_t)MRS_CAN_MSG_SENSOR_FL + (id - (uint32_t)MRS_CAN_ID_SENSOR_BASE));
+    }
+    if (id - (uint32_t)MRS_CAN_ID_STATUS_BASE < (uint32_t)MRS_CAN_CORNERS) {
+        return (mrs_can_msg_t)((uint32_t)MRS_CAN_MSG_STATUS_FL + (id - (uint32_t)MRS_CAN_ID_STATUS_BASE));
+    }
+    return MRS_CAN_MSG__COUNT;
+}
+
+/* DataIDList of message k (its mrs_can_msg_t value) is 0x10*(k+1) + counter:
+ * 16 distinct IDs per message, and no ID shared between messages, so a frame
+ * sent under the wrong identifier or with a stuck counter fails the CRC. The
+ * DBC lists them in full (attribute E2E_DataIDList); the contract test
+ * compares. */
+uint8_t mrs_can_data_id(mrs_can_msg_t msg, uint8_t counter)
+{
+    if ((uint32_t)msg >= (uint32_t)MRS_CAN_MSG__COUNT) {
+        return 0u;
+    }
+    return (uint8_t)(0x10u * ((uint32_t)msg + 1u) + ((uint32_t)counter & 0x0Fu));
+}
