@@ -8,5 +8,6 @@
 #include "mrs_vlaw.h"
 #include "mrs_estimator.h"
 #include "mrs_ecu.h"
+#include "mrs_can.h"
 
 #endif /* MRSUSP_H */
