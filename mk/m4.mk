@@ -44,7 +44,7 @@ m4-elf: $(M4_ELF)
 
 fw-cost: firmware $(M4_ELF) $(M4_CG) $(HOSTCOST_BIN)
 	$(PY) -m bench.m4.run --elf $(M4_ELF) --golden $(M4_GOLDEN_DIR) \
-	  --callgraph $(M4_CG_DIR) --lib $(M4_LIB) --map $(M4_TGT_DIR)/mrs_golden.map \
+	  --callgraph $(M4_CG_DIR) --map $(M4_TGT_DIR)/mrs_golden.map \
 	  --host-driver $(HOSTCOST_BIN) --out $(BUILD)/bench/fw_cost.json
 
 .PHONY: m4-elf fw-cost

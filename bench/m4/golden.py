@@ -48,6 +48,9 @@ FAULTS = [
     (120, SUBNORMAL, -SUBNORMAL),
     (121, -0.0, SUBNORMAL),
     (160, -1e30, 1e30),
+    (200, 1000.0, -1000.0),          # exactly at the plausibility limit
+    (201, float(np.nextafter(np.float32(1000.0), np.float32(np.inf))), None),
+    (240, 999.0, -999.0),            # plausible spike: filters swing hard
 ]
 
 

@@ -1,0 +1,107 @@
+"""Cost of the firmware per control tick, on the Cortex-M4F (qemu) and the host.
+
+Prints the figures and writes a JSON fragment (merged later by `make bench`):
+
+  fw_m4_instructions_per_tick    Cortex-M4F, qemu -icount shift=0 + SysTick,
+                                 one pass minus two passes of the clean ticks
+  fw_host_instructions_per_tick  x86-64 host, callgrind, same differencing
+  fw_flash_bytes                 text+rodata linked for the library and the
+                                 libm/libc members it pulls in
+  fw_ram_bytes                   their data+bss plus one mrs_ecu_f32 instance
+  fw_stack_bytes_max             worst call path of mrs_ecu_init_f32 and
+                                 mrs_ecu_step_f32 from -fcallgraph-info (.su
+                                 frame sizes; libm frames not included)
+  m4_host_max_abs_diff           max |voltage| difference, qemu vs host
+and, to say what the headline numbers leave out: the same costs over all
+ticks (faulty ones included), the dearest single target tick, the stack
+measured on the target with libm, sizeof(mrs_ecu_f32).
+
+    python -m bench.m4.run --elf ... --golden ... --callgraph ... --map ...
+                           --host-driver ... --out build/bench/fw_cost.json
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+
+import numpy as np
+
+from bench.host_cost.run import instructions_per_tick as host_instructions_per_tick
+from bench.m4 import footprint, qemu_run
+
+STACK_ROOTS = ("mrs_ecu_init_f32", "mrs_ecu_step_f32")
+
+
+def target_figures(kv: dict) -> dict:
+    """Instructions per tick from the target's SysTick counts."""
+    if kv.get("COUNTER_OK") != 1:
+        raise RuntimeError("the target's SysTick counter wrapped during a timed loop")
+    per_count = 2 * kv["CAL_ITERS"] / (kv["CAL_2X"] - kv["CAL_1X"])
+    return {
+        "fw_m4_instructions_per_systick_count": per_count,
+        "fw_m4_instructions_per_tick": (kv["CLEAN_2X"] - kv["CLEAN_1X"]) * per_count / kv["CLEAN_TICKS"],
+        "fw_m4_instructions_per_tick_all": (kv["ALL_2X"] - kv["ALL_1X"]) * per_count / kv["TICKS"],
+        "fw_m4_instructions_tick_max": (kv["TICK_MAX"] - kv["TICK_EMPTY"]) * per_count,
+        "fw_m4_tick_max_at": kv["TICK_MAX_AT"],
+        "fw_stack_bytes_measured": max(kv["STACK_INIT"], kv["STACK_STEP"]),
+        "fw_ecu_instance_bytes": kv["SIZEOF_ECU"],
+    }
+
+
+def measure(args) -> tuple[dict, list[str]]:
+    run = qemu_run.run_target(args.elf)
+    kv = run.kv
+    if max(kv["STACK_INIT"], kv["STACK_STEP"]) >= kv["STACK_PROBE"]:
+        raise RuntimeError("the stack probe was overrun: enlarge MRS_PROBE_WORDS")
+    host = qemu_run.run_host(qemu_run.load_vectors(args.golden))
+    diff = np.abs(run.outputs.values["voltage"].astype(np.float64) - host.values["voltage"])
+
+    fig = target_figures(kv)
+    fig["fw_host_instructions_per_tick"] = host_instructions_per_tick(args.host_driver, "clean")
+    fig["fw_host_instructions_per_tick_all"] = host_instructions_per_tick(args.host_driver, "all")
+    fp = footprint.library_footprint(args.map)
+    fig["fw_flash_bytes"] = fp.flash
+    fig["fw_ram_bytes"] = fp.ram + kv["SIZEOF_ECU"]
+    frames, calls = footprint.load_callgraph(args.callgraph)
+    paths = {root: footprint.worst_path(root, frames, calls) for root in STACK_ROOTS}
+    fig["fw_stack_bytes_max"] = max(depth for depth, _, _ in paths.values())
+    fig["m4_host_max_abs_diff"] = float(np.nanmax(diff))
+
+    notes = [f"  {m.rsplit('/', 1)[-1]}: flash {f} B, ram {r} B" for m, (f, r) in fp.members.items()]
+    for root, (depth, path, ext) in paths.items():
+        notes.append(f"  stack {root}: {depth} B via {' -> '.join(path)}; "
+                     f"not counted (no .su): {', '.join(ext) or 'none'}")
+    return fig, notes
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    for name in ("elf", "golden", "callgraph", "map", "host-driver", "out"):
+        ap.add_argument(f"--{name}", required=True, type=pathlib.Path)
+    args = ap.parse_args(argv)
+    for path in (args.elf, args.golden, args.callgraph, args.map, args.host_driver):
+        if not path.exists():
+            ap.error(f"{path} not found: run `make fw-cost`")
+    missing = qemu_run.missing_tools()
+    if missing:
+        print(f"error: {', '.join(missing)} not installed", file=sys.stderr)
+        return 1
+    try:
+        fig, notes = measure(args)
+    except (RuntimeError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
+    width = max(map(len, fig))
+    for key, value in fig.items():
+        print(f"{key:<{width}}  {value:.6g}" if isinstance(value, float) else f"{key:<{width}}  {value}")
+    print("breakdown:\n" + "\n".join(notes))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(fig, indent=2, sort_keys=True) + "\n")
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
