@@ -6,8 +6,8 @@ friction left out) runs on a seeded class C random road with a 4 cm bump, so
 the commanded voltage switches between Vmin and Vmax and clips. The
 accelerometers read specific force (gravity included), a bias and noise. A
 window of ticks then carries NaN, +-Inf, +-FLT_MAX, 1e30, subnormal and -0
-samples; the ECU in the loop sees them too, so the recorded stream is what an
-ECU really received.
+samples and values on either side of the plausibility limit; the ECU in
+the loop sees them too, so the recorded stream is what an ECU really got.
 
 Writes, into --out:
   vectors.f32  float32 little endian, shape (ticks, 2): body_acc, wheel_acc
