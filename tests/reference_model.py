@@ -27,11 +27,11 @@ def damper_gain(p, v):
 
 
 def damper_force(p, xd, sgn_xdd, v):
-    """Eq. (1) times g(V) for eq. (2)."""
+    """Eq. (1) times g(V) for eq. (2); sgn_xdd is clipped to [-1, 1]."""
     xd = np.asarray(xd, float)
     f1 = (sigmoid(p["f0"], v) + p["cb"] * xd
           + (2.0 / np.pi) * sigmoid(p["fy"], v)
-          * np.arctan(sigmoid(p["k"], v) * (xd + p["xd0"] * np.sign(sgn_xdd))))
+          * np.arctan(sigmoid(p["k"], v) * (xd + p["xd0"] * np.clip(sgn_xdd, -1.0, 1.0))))
     return damper_gain(p, v) * f1
 
 

@@ -14,7 +14,7 @@ from bindings import firmware as fw
 RTOL, ATOL = 2e-5, 1e-3
 
 speeds = st.floats(-2.0, 2.0, allow_nan=False, width=32)
-signs = st.sampled_from([-1.0, 0.0, 1.0])
+signs = st.one_of(st.sampled_from([-1.0, 0.0, 1.0]), st.floats(-3.0, 3.0, width=32))
 volts = st.floats(0.0, 12.0, allow_nan=False, width=32)
 
 

@@ -118,7 +118,9 @@ mrs_status_t mrs_damper_validate_f32(const mrs_damper_params_f32 *p);
 /* Validate p and derive the instance; S is untouched on error. */
 mrs_status_t mrs_damper_init_f32(mrs_damper_f32 *S, const mrs_damper_params_f32 *p);
 
-/* Damper force, N. Only the sign of sgn_xdd is used (zero: no hysteresis). */
+/* Damper force, N. sgn_xdd is the hysteresis branch, sgn(xdd): -1 or +1
+ * (0: none); it is clipped to [-1, 1], so that a plant model may pass a
+ * smoothed sign such as tanh(xdd/eps). */
 float mrs_damper_force_f32(const mrs_damper_f32 *S, float xd, float sgn_xdd, float v);
 
 /* n forces at once (batch evaluation for fitting and plots): out[i] is the

@@ -1,6 +1,7 @@
 #include "mrs_damper.h"
 
 #include "mrs_internal.h"
+#include "mrs_vlaw.h"
 
 void mrs_damper_params_default_f32(mrs_damper_params_f32 *p)
 {
@@ -106,7 +107,9 @@ float mrs_damper_gain_f32(const mrs_damper_f32 *S, float v)
 float mrs_damper_force_f32(const mrs_damper_f32 *S, float xd, float sgn_xdd, float v)
 {
     const mrs_damper_params_f32 *p = &S->p;
-    const float sg = mrs_sign(sgn_xdd);
+    /* The branch weight: +-1 on the hysteresis branches; values in between
+     * let a plant model smooth the switch at rest (NaN weighs -1). */
+    const float sg = mrs_clip_f32(sgn_xdd, -1.0f, 1.0f);
     const float f = sigmoid(&p->f0, v) + p->cb * xd +
                     (2.0f / MRS_PI_F) * sigmoid(&p->fy, v) *
                         atanf(sigmoid(&p->k, v) * (xd + p->xd0 * sg));
