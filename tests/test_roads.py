@@ -34,7 +34,10 @@ def test_class_c_psd_matches_iso8608_in_octave_bands(speed):
 def test_psd_does_not_depend_on_the_time_step():
     """Exact discretisation: a 5 ms road has the same spectrum as a 1 ms one."""
     errs = band_errors(RandomRoad("C", speed=20.0, duration=400.0, seed=2), dt=5e-3, nperseg=2048)
-    assert np.all(np.abs(errs[:-1]) < 0.25), errs  # last band (64-100 Hz) is above Nyquist
+    # Bands up to 1.6 cycles/m (32 Hz); above, the sampled 1/f^2 spectrum
+    # folds back from the 100 Hz Nyquist frequency (+18% at 32-64 Hz), as any
+    # sampling of the continuous road does.
+    assert np.all(np.abs(errs[:5]) < 0.1), errs
 
 
 def test_classes_scale_by_four():
