@@ -35,7 +35,8 @@ class DamperModel(Protocol):
         and d(zs)/dt as a sequence of n_states floats.
         xdd depends on fd itself, so the plant passes the stroke acceleration
         of its previous derivative evaluation (0 right after reset). The
-        algebraic models use only its sign (the hysteresis switch of eq. (1)).
+        algebraic models use only its sign (the hysteresis switch of eq. (1)),
+        optionally smoothed (AlgebraicDamper.xdd_eps).
     """
 
     n_states: int
@@ -87,13 +88,24 @@ class AlgebraicDamper:
     and the ECU's embedded estimator share one set of equations and
     parameters. `params`/`overrides` are passed straight through (e.g.
     `AlgebraicDamper(model=1)` for eq. (1), `AlgebraicDamper(**{"fy.a": 900})`).
-    Only the sign of xdd is used.
+
+    The hysteresis branch is sgn(xdd) (xdd_eps = 0, the paper's model), or
+    tanh(xdd/xdd_eps) to smooth the switch (xdd_eps in m/s^2). Either way xdd
+    is the plant's previous evaluation: the branch force changes xdd by about
+    2/pi*fy*atan(k*xd0)/mu (~6 m/s^2 at 2 V), so near xdd = 0 the model in a
+    closed loop switches branch back and forth (a relay; it chatters at the
+    substep rate rather than settling on one branch).
     """
 
     n_states = 0
 
-    def __init__(self, params=None, **overrides):
+    def __init__(self, params=None, xdd_eps: float = 0.0, **overrides):
+        if not (isinstance(xdd_eps, (int, float)) and math.isfinite(xdd_eps) and xdd_eps >= 0):
+            raise ValueError(f"AlgebraicDamper: xdd_eps must be a finite number >= 0 m/s^2, "
+                             f"got {xdd_eps!r}")
         self.firmware = FirmwareDamper(params, **overrides)
+        self.xdd_eps = float(xdd_eps)
+        self._xdd_scale = 1.0 / xdd_eps if xdd_eps > 0 else 0.0
         # The scalar C call, bound once: the Damper wrapper only offers array
         # evaluation, whose numpy conversions would cost ~10x more per call
         # than the model itself inside the plant's RK4 loop.
@@ -107,5 +119,11 @@ class AlgebraicDamper:
     def initial_state(self) -> np.ndarray:
         return np.zeros(0)
 
+    def branch(self, xdd: float) -> float:
+        """The hysteresis branch weight in [-1, 1] that the C function takes."""
+        if self._xdd_scale:
+            return math.tanh(xdd * self._xdd_scale)
+        return 1.0 if xdd > 0.0 else (-1.0 if xdd < 0.0 else 0.0)
+
     def force(self, x, xd, xdd, v, zs):
-        return self._force(self._state, xd, xdd, v), _NO_STATES
+        return self._force(self._state, xd, self.branch(xdd), v), _NO_STATES

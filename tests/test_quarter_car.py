@@ -157,15 +157,21 @@ def test_outputs_satisfy_the_equations_of_motion(friction):
 
 def test_algebraic_damper_is_the_firmware_function():
     rng = np.random.default_rng(3)
-    xd, xdd, v = rng.uniform(-1, 1, 200), rng.normal(0, 5, 200), rng.uniform(0, 12, 200)
+    xd, xdd, v = rng.uniform(-1, 1, 200), rng.normal(0, 2, 200), rng.uniform(0, 12, 200)
     for overrides in ({}, {"model": 1}, {"fy.a": 900.0, "xd0": 0.05}):
         d = AlgebraicDamper(**overrides)
+        # Only the sign of xdd: |xdd| < 1 m/s^2 must not weigh the branch less.
         want = fw.Damper(**overrides).force(xd, np.sign(xdd), v)
         got = [d.force(0.0, a, b, c, ())[0] for a, b, c in zip(xd, xdd, v)]
         assert d.force(0.0, 0.1, 1.0, 1.0, ())[1] == ()
         np.testing.assert_array_equal(np.float32(got), want)  # the same C function, bit for bit
+    smooth = AlgebraicDamper(xdd_eps=2.0)
+    got = [smooth.force(0.0, a, b, c, ())[0] for a, b, c in zip(xd, xdd, v)]
+    np.testing.assert_array_equal(np.float32(got), fw.Damper().force(xd, np.tanh(xdd / 2.0), v))
     with pytest.raises(fw.ParameterError, match="cb"):
         AlgebraicDamper(cb=-1.0)
+    with pytest.raises(ValueError, match="xdd_eps"):
+        AlgebraicDamper(xdd_eps=-1.0)
 
 
 def energy(p, r):
@@ -243,3 +249,35 @@ def test_run_equals_stepping_tick_by_tick():
     np.testing.assert_array_equal(r["z2dd"][1:], [o.z2dd for o in outs])
     assert r["t"][-1] == pytest.approx(0.3)
     assert math.isclose(car.t, 0.3)
+
+
+@pytest.mark.parametrize("f", [1.2, 4.0, 11.0])
+def test_road_to_body_transmissibility(f):
+    """Steady-state body acceleration on a sine road equals |s^2 * Z2/Q| of the
+    linear car, with Z2/Q from the equations of motion written out here."""
+    p = QuarterCarParams(friction=False)
+    s = 2j * np.pi * f
+    m2, m1, k2, c2, k1 = p.m2, p.m1, p.k2, p.c2, p.k1
+    # [m2 s^2 + c2 s + k2, -(c2 s + k2); -(c2 s + k2), m1 s^2 + c2 s + k2 + k1] [Z2; Z1] = [0; k1 Q]
+    det = (m2 * s**2 + c2 * s + k2) * (m1 * s**2 + c2 * s + k2 + k1) - (c2 * s + k2) ** 2
+    want = abs(s**2 * (c2 * s + k2) * k1 / det)
+    n = 8000
+    q = _sine_road(n, 1e-3, amp=0.01, f=f)
+    r = QuarterCar(p, NoDamper(), substeps=4).run(q)
+    tail = r["z2dd"][-int(round(4.0 * f)) * int(round(1000 / f)):]  # whole cycles after 4 s
+    got = np.sqrt(2.0) * np.sqrt(np.mean(tail ** 2)) / 0.01
+    assert got == pytest.approx(want, rel=5e-3)
+
+
+def test_bouc_wen_drops_in_with_joint_states():
+    """The three-state Bouc-Wen model runs in the plant; its coil state u
+    follows the held voltage with the first-order lag eta."""
+    from sim.boucwen import BoucWenDamper
+
+    bw = BoucWenDamper()
+    car = QuarterCar(QuarterCarParams(friction=False), bw, substeps=100)  # 10 us substeps
+    car.reset()
+    for _ in range(10):
+        out = car.step(0.0, 0.0, voltage=1.0)
+    assert car.state[-1] == pytest.approx(1.0 - math.exp(-bw.params.eta * 0.01), rel=1e-6)
+    assert out.fd == pytest.approx(0.0, abs=1e-9)  # no motion, no Bouc-Wen force
