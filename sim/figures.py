@@ -1,0 +1,95 @@
+"""The report's figures, drawn like the paper's (matplotlib, Agg backend).
+
+    Figs. 3-6   F-v loops at 1, 2, 3, 5, 7 V: eq. (1), eq. (2), Bouc-Wen
+    Figs. 12-14 body acceleration, suspension stroke, dynamic tyre load vs time
+    Fig. 15     PSD of body acceleration
+"""
+from __future__ import annotations
+
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
+
+from sim.metrics import body_accel_psd  # noqa: E402
+
+MODE_STYLE = {
+    "passive": dict(color="0.35", lw=1.0),
+    "active": dict(color="tab:blue", lw=1.0),
+    "semi-active": dict(color="tab:red", lw=1.0),
+    "mr-0v": dict(color="tab:green", lw=0.8, ls="--"),
+    "mr-vmax": dict(color="tab:purple", lw=0.8, ls="--"),
+    "skyhook": dict(color="tab:orange", lw=0.8, ls=":"),
+}
+LOOP_TITLES = {"eq1": "algebraic model, eq. (1)", "eq2": "modified algebraic model, eq. (2)",
+               "boucwen": "modified Bouc-Wen (Spencer 1997), reference"}
+
+
+def _save(fig, path: pathlib.Path) -> pathlib.Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fv_loops(loops: dict, out: pathlib.Path) -> list[pathlib.Path]:
+    """One figure per model (F-v) and one F-x figure with all models at 2 and 7 V."""
+    paths = []
+    for name, per_v in loops.items():
+        fig, ax = plt.subplots(figsize=(6.0, 4.2))
+        for loop in per_v:
+            ax.plot(loop.xd * 1e3, loop.force, lw=1.0, label=f"{loop.voltage:g} V")
+        ax.set(xlabel="piston velocity (mm/s)", ylabel="damper force (N)",
+               title=f"F-v, 15 mm at 2 Hz: {LOOP_TITLES.get(name, name)}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        paths.append(_save(fig, out / f"fig_fv_{name}.png"))
+    fig, axes = plt.subplots(1, 2, figsize=(10.0, 4.0), sharey=True)
+    for ax, pick in zip(axes, (2.0, 7.0)):
+        for name, per_v in loops.items():
+            loop = next(lp for lp in per_v if lp.voltage == pick)
+            ax.plot(loop.x * 1e3, loop.force, lw=1.0, label=LOOP_TITLES.get(name, name))
+        ax.set(xlabel="displacement (mm)", title=f"F-x at {pick:g} V")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("damper force (N)")
+    axes[0].legend(fontsize=7)
+    paths.append(_save(fig, out / "fig_fx_models.png"))
+    return paths
+
+
+HISTORIES = (
+    ("z2dd", "body acceleration (m/s²)", 1.0, "fig12_body_accel.png"),
+    ("x", "suspension stroke (mm)", 1e3, "fig13_susp_stroke.png"),
+    ("tyre_load", "dynamic tyre load (N)", 1.0, "fig14_tyre_load.png"),
+)
+
+
+def time_histories(runs: dict, out: pathlib.Path, modes=("passive", "active", "semi-active"),
+                   window=(3.0, 5.0)) -> list[pathlib.Path]:
+    paths = []
+    for key, label, scale, fname in HISTORIES:
+        fig, ax = plt.subplots(figsize=(8.0, 3.6))
+        for mode in modes:
+            rec = runs[mode].record
+            sel = (rec["t"] >= window[0]) & (rec["t"] <= window[1])
+            ax.plot(rec["t"][sel], rec[key][sel] * scale, label=mode, **MODE_STYLE[mode])
+        ax.set(xlabel="time (s)", ylabel=label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, ncol=3)
+        paths.append(_save(fig, out / fname))
+    return paths
+
+
+def psd(runs: dict, out: pathlib.Path, dt: float, discard: float) -> pathlib.Path:
+    fig, ax = plt.subplots(figsize=(7.0, 4.2))
+    for mode, r in runs.items():
+        f, p = body_accel_psd(r.record, dt, discard)
+        sel = (f > 0.2) & (f <= 30.0)
+        ax.semilogy(f[sel], p[sel], label=mode, **MODE_STYLE[mode])
+    ax.set(xlabel="frequency (Hz)", ylabel="PSD of body acceleration ((m/s²)²/Hz)",
+           title="Fig. 15: body acceleration PSD")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return _save(fig, out / "fig15_body_accel_psd.png")

@@ -1,0 +1,171 @@
+"""The paper reproduction: runs, results.json, report.md and figures.
+
+The paper reports figures only; its claim is that semi-active and active
+suspension both beat passive, with semi-active close to active. Here that
+claim is tested, on the paper's car and road with the firmware in the loop,
+and the report says plainly where the results agree and where they do not.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import pathlib
+import platform
+import time
+
+import numpy as np
+
+from bindings import firmware as fw
+from sim import figures
+from sim.closed_loop import MODES, run
+from sim.fv_loops import paper_loops
+from sim.quarter_car import QuarterCarParams
+from sim.roads import RandomRoad
+from sim.scenario import Scenario
+
+METRICS = ("rms_body_accel", "rms_body_accel_wk", "rms_susp_defl", "peak_susp_defl",
+           "rms_tyre_load", "rms_tyre_load_ratio")
+# "Close to active": semi-active achieves at least this share of the
+# improvement that active achieves over passive (our criterion; the paper
+# gives none).
+CLOSE_SHARE = 0.75
+
+
+@dataclasses.dataclass(frozen=True)
+class StudyConfig:
+    seed: int = 1
+    duration: float = 10.0
+    road_class: str = "C"
+    speed: float = 20.0
+    boucwen_duration: float = 5.0   # the stiff reference plant is ~70x slower
+
+    def scenario(self, **changes) -> Scenario:
+        road = RandomRoad(self.road_class, self.speed, duration=self.duration, seed=self.seed)
+        return dataclasses.replace(Scenario(road=road), **changes)
+
+
+def run_study(cfg: StudyConfig, log=print) -> dict:
+    """All runs of the study: {variant: {mode: RunResult}}."""
+    variants = {
+        "paper": (cfg.scenario(), MODES),
+        "mr_replaces_c2": (cfg.scenario(car=QuarterCarParams(layout="replace")), MODES),
+        "boucwen_plant": (dataclasses.replace(
+            cfg.scenario(plant_damper="boucwen"),
+            road=RandomRoad(cfg.road_class, cfg.speed, duration=cfg.boucwen_duration, seed=cfg.seed)),
+            ("passive", "semi-active", "mr-0v")),
+    }
+    out = {}
+    for name, (scenario, modes) in variants.items():
+        out[name] = {}
+        for mode in modes:
+            t0 = time.perf_counter()
+            out[name][mode] = run(scenario, mode)
+            log(f"  {name:15s} {mode:12s} {time.perf_counter() - t0:5.1f} s")
+    return out
+
+
+def voltage_use(r) -> dict:
+    v = r.voltages
+    return {"mean_voltage": float(np.mean(v)), "share_ticks_above_vmin": float(np.mean(v > 0.0)),
+            "share_ticks_at_vmax": float(np.mean(v >= np.max(v))) if np.max(v) > 0 else 0.0}
+
+
+def claims(modes: dict) -> list[dict]:
+    """The paper's claim, metric by metric, on one variant's results."""
+    rows = []
+    for metric in ("rms_body_accel", "rms_body_accel_wk"):
+        p, a, s = (modes[m].metrics[metric] for m in ("passive", "active", "semi-active"))
+        share = (p - s) / (p - a) if p != a else float("nan")
+        rows.append({
+            "metric": metric, "passive": p, "active": a, "semi_active": s,
+            "active_beats_passive": a < p, "semi_beats_passive": s < p,
+            "semi_share_of_active_gain": share,
+            "semi_close_to_active": bool(a < p and share >= CLOSE_SHARE),
+        })
+    return rows
+
+
+def damper_facts(loops: dict) -> dict:
+    """Numbers that say how the paper's damper reading compares with Bouc-Wen."""
+    def peak(name, v):
+        return float(max(np.max(np.abs(lp.force)) for lp in loops[name] if lp.voltage == v))
+
+    def loop_turn(lp):
+        # the force at zero velocity while decelerating (xdd < 0): > 0 for the
+        # lagging loop of a real damper (Bouc-Wen), < 0 for the leading one
+        near = np.abs(lp.xd) < 0.05 * np.max(np.abs(lp.xd))
+        return float(np.mean(lp.force[near & (lp.xdd < 0)]))
+
+    return {
+        "peak_force_N": {name: {f"{v:g}V": peak(name, v) for v in (1.0, 2.0, 7.0)} for name in loops},
+        "force_at_zero_velocity_decelerating_2V_N": {
+            name: loop_turn(next(lp for lp in loops[name] if lp.voltage == 2.0)) for name in loops},
+        "eq2_minus_eq1_max_abs_N": float(max(np.max(np.abs(a.force - b.force))
+                                           for a, b in zip(loops["eq2"], loops["eq1"]))),
+    }
+
+
+def machine() -> dict:
+    cpu = "unknown"
+    try:
+        for line in pathlib.Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"cpu": cpu, "python": platform.python_version(), "platform": platform.platform()}
+
+
+def results_json(cfg: StudyConfig, study: dict, loops: dict) -> dict:
+    paper = study["paper"]
+    return {
+        "study": dataclasses.asdict(cfg),
+        "scenario": paper["semi-active"].scenario.to_dict(),
+        "firmware_params": fw.Ecu(**paper["semi-active"].scenario.ecu_overrides()).params,
+        "seed": cfg.seed,
+        "modes": {m: {k: r.metrics[k] for k in METRICS} for m, r in paper.items()},
+        "voltage_use": {m: voltage_use(paper[m]) for m in ("semi-active", "skyhook")},
+        "claims": claims(paper),
+        "variants": {
+            name: {
+                "scenario": next(iter(runs.values())).scenario.to_dict(),
+                "modes": {m: {k: r.metrics[k] for k in METRICS} for m, r in runs.items()},
+                "claims": claims(runs) if "active" in runs else None,
+                "voltage_use": voltage_use(runs["semi-active"]),
+            } for name, runs in study.items() if name != "paper"
+        },
+        "damper_models": damper_facts(loops),
+        "machine": machine(),
+    }
+
+
+def write(out: pathlib.Path, cfg: StudyConfig, log=print) -> dict:
+    from sim.report_md import render  # the prose lives in its own module
+
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    log("closed-loop runs:")
+    study = run_study(cfg, log)
+    loops = paper_loops()
+    res = results_json(cfg, study, loops)
+    log("figures:")
+    paths = figures.fv_loops(loops, out)
+    paths += figures.time_histories(study["paper"], out)
+    paths.append(figures.psd(study["paper"], out, study["paper"]["passive"].scenario.dt,
+                             study["paper"]["passive"].scenario.discard))
+    for p in paths:
+        log(f"  {p}")
+    res["figures"] = [p.name for p in paths]
+    res["elapsed_s"] = time.perf_counter() - t0
+    (out / "results.json").write_text(json.dumps(res, indent=2, default=_json_default))
+    (out / "report.md").write_text(render(res))
+    return res
+
+
+def _json_default(o):
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.bool_):
+        return bool(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
