@@ -1,0 +1,146 @@
+"""The plant node: one corner's car and sensors (sim.closed_loop.PlantSide)
+publishing a sensor frame each tick and applying the voltage it receives.
+
+Pacing:
+  lockstep  after each sensor frame, wait for the command before advancing
+            (deterministic: the voltages equal the in-process loop's)
+  realtime  tick k starts at t0 + k*dt by the wall clock; a command that has
+            not arrived by the end of its tick is a deadline miss, and the
+            corner holds its previous voltage over that tick (a late command
+            is discarded before the next sensor frame goes out)
+"""
+from __future__ import annotations
+
+import time
+
+import can
+import numpy as np
+
+from bindings._mrsusp import lib
+from can_bridge import codec
+from can_bridge.bus import BusError, operation_error
+from can_bridge.transport import CORNER_FAILSAFE_V, corner_voltage
+
+PACINGS = ("lockstep", "realtime")
+STARTUP_RETRY_S = 0.1
+
+
+class PlantNode:
+    def __init__(self, plant, corner: int = 0, pacing: str = "lockstep",
+                 command_timeout: float = 1.0, startup_timeout: float = 10.0,
+                 max_delta: int = lib.MRS_CAN_E2E_DEFAULT_MAX_DELTA, logger=None):
+        if pacing not in PACINGS:
+            raise ValueError(f"pacing must be one of {', '.join(PACINGS)}, got {pacing!r}")
+        self.plant, self.corner, self.pacing = plant, corner, pacing
+        self.command_timeout, self.startup_timeout = command_timeout, startup_timeout
+        self.logger = logger
+        self.tx = codec.Sender()
+        self.rx = codec.Receiver(lib.MRS_CAN_MSG_COMMAND, max_delta)
+        self.sensor_sent = 0
+        self.commands = 0        # usable commands applied
+        self.missing = 0         # ticks whose command never came (lockstep timeout / realtime miss)
+        self.late = 0            # commands that came after their tick ended
+        self.crc_errors = 0
+        self.command_lost = 0    # command frames missed, from the counters
+        self.latency_us: list = []
+
+    # ---- bus I/O ----
+    def _send_sensors(self, bus, s) -> float:
+        frame = self.tx.protect(codec.pack_sensor(self.corner, s.body_acc, s.wheel_acc, s.stroke))
+        frame.timestamp, frame.is_rx = time.time(), False
+        bus.send(frame)
+        self.sensor_sent += 1
+        if self.logger is not None:
+            self.logger(frame)
+        return time.perf_counter()
+
+    def _command(self, bus, until: float):
+        """The voltage of the next usable command frame before `until`
+        (perf_counter), or None."""
+        while True:
+            left = until - time.perf_counter()
+            msg = bus.recv(timeout=max(left, 0.0)) if left > 0 else bus.recv(timeout=0.0)
+            if msg is None:
+                return None
+            if self.logger is not None:
+                self.logger(msg)
+            if msg.arbitration_id != lib.MRS_CAN_ID_COMMAND or msg.is_extended_id:
+                continue
+            status, lost = self.rx.check(msg)
+            self.command_lost += lost
+            self.crc_errors += status == codec.E2EStatus.WRONG_CRC
+            if codec.usable(status):
+                return corner_voltage(codec.unpack_command(msg), self.corner)
+
+    def _drain_late(self, bus) -> None:
+        while self._command(bus, 0.0) is not None:
+            self.late += 1
+
+    def _first_tick(self, bus, s) -> float:
+        """Tick 0: resend until the ECU answers (it may start after us)."""
+        give_up = time.perf_counter() + self.startup_timeout
+        while time.perf_counter() < give_up:
+            t_send = self._send_sensors(bus, s)
+            v = self._command(bus, min(t_send + STARTUP_RETRY_S, give_up))
+            if v is not None:
+                self.commands += 1
+                self.latency_us.append((time.perf_counter() - t_send) * 1e6)
+                return v
+        raise BusError(f"no ECU answered the sensor frames within {self.startup_timeout:g} s: "
+                       "is `python -m can_bridge ecu` running on the same bus?")
+
+    # ---- the run ----
+    def run(self, bus, config: dict, n_ticks: int | None = None) -> dict:
+        n = self.plant.n_ticks if n_ticks is None else min(n_ticks, self.plant.n_ticks)
+        dt = self.plant.dt
+        try:
+            applied = self._first_tick(bus, self.plant.sensors())
+            self.plant.apply(applied)
+            self.latency_us.clear()  # the start-up handshake is not a control tick
+            t0 = time.perf_counter() - dt  # tick 1 starts now
+            for k in range(1, n):
+                if self.pacing == "realtime":
+                    start = t0 + k * dt
+                    _wait_until(start)
+                    self._drain_late(bus)
+                    deadline = start + dt
+                else:
+                    deadline = None
+                t_send = self._send_sensors(bus, self.plant.sensors())
+                v = self._command(bus, deadline if deadline else t_send + self.command_timeout)
+                if v is None:
+                    self.missing += 1
+                    if self.pacing == "lockstep":
+                        applied = CORNER_FAILSAFE_V
+                else:
+                    self.commands += 1
+                    self.latency_us.append((time.perf_counter() - t_send) * 1e6)
+                    applied = v
+                self.plant.apply(applied)
+            if self.pacing == "realtime":  # the last ticks' late commands
+                time.sleep(0.05)
+                self._drain_late(bus)
+        except (can.CanOperationError, OSError) as exc:
+            raise operation_error(exc, config) from None
+        return self.stats(n)
+
+    def stats(self, steps: int) -> dict:
+        out = {"steps": steps, "sensor_frames_sent": self.sensor_sent,
+               "commands_received": self.commands, "ticks_without_command": self.missing,
+               "late_commands": self.late, "command_frames_lost": self.command_lost,
+               "crc_errors": self.crc_errors,
+               "rms_body_accel": self.plant.metrics()["rms_body_accel"]}
+        if self.pacing == "realtime":
+            lat = np.asarray(self.latency_us) if self.latency_us else np.zeros(1)
+            out.update(latency_p50_us=float(np.percentile(lat, 50)),
+                       latency_p99_us=float(np.percentile(lat, 99)),
+                       latency_max_us=float(lat.max()), deadline_misses=self.missing)
+        return out
+
+
+def _wait_until(t: float) -> None:
+    """Sleep until t. No busy wait: spinning would hold the GIL that an ECU
+    thread in the same process needs (it overshoots by tens of us instead)."""
+    left = t - time.perf_counter()
+    if left > 0:
+        time.sleep(left)
