@@ -25,11 +25,12 @@ A*alpha/(c0 + c1), i.e. -2e4 1/s at 0.19 m/s and 7 V, growing with stroke rate.
 switches to BDF when stiff; Radau gives the same forces to 1e-7 of the peak)
 as the reference; `BoucWenDamper` is the form a plant integrates with its own
 fixed-step RK4. Measured RK4 force error against that reference (max over two
-cycles, relative to the peak force, 1 and 7 V; docs/damper-fitting.md):
+cycles from rest, relative to the peak force, worst of 1 and 7 V;
+`python -m sim.boucwen` reprints it):
 
-    15 mm at  2 Hz (0.19 m/s): h = 100 us 6e-3, 50 us 2.4e-4, 25 us 1.3e-5
+    15 mm at  2 Hz (0.19 m/s): h = 100 us 5.9e-3, 50 us 2.4e-4, 25 us 1.3e-5
     15 mm at 10 Hz (0.94 m/s): h =  50 us 0.39 (unusable), 25 us 9.5e-3,
-                               12.5 us 4e-4
+                               12.5 us 4.0e-4, 10 us 1.4e-4
 
 The step needed scales with 1/max|xd|: h*max|xd| <= 1e-5 m keeps the error
 near 3e-4 of the peak force, so a plant with stroke rates up to 1 m/s needs
@@ -150,3 +151,24 @@ def rk4_response(stroke: Stroke, t_end: float, h: float, voltages,
         s = s + (h / 6.0) * (d1 + 2.0 * d2 + 2.0 * d3 + d4)
     out[n] = deriv(t[n], s)[0]
     return t, out
+
+
+def step_error(stroke: Stroke, h: float, t_end: float, voltages=(1.0, 7.0),
+               params: BoucWenParams | None = None) -> np.ndarray:
+    """Max |F_rk4 - F_ref| / max |F_ref| per voltage: how good step h is."""
+    t, f = rk4_response(stroke, t_end, h, voltages, params)
+    out = []
+    for j, v in enumerate(voltages):
+        ref = prescribed_response(stroke, t, v, params)
+        out.append(np.abs(f[:, j] - ref).max() / np.abs(ref).max())
+    return np.array(out)
+
+
+if __name__ == "__main__":
+    # The step study of the module docstring: python -m sim.boucwen
+    from sim.fv_loops import Stroke as Sine
+    for freq, steps in ((2.0, (100e-6, 50e-6, 25e-6)), (10.0, (50e-6, 25e-6, 12.5e-6, 10e-6))):
+        for h in steps:
+            err = step_error(Sine(freq=freq), h, 2.0 / freq)
+            print(f"15 mm at {freq:4.1f} Hz, h = {h * 1e6:5.1f} us: "
+                  f"error/peak {err[0]:.2e} (1 V), {err[1]:.2e} (7 V)")

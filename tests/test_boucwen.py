@@ -3,7 +3,7 @@ stated step, voltage dependence, hysteresis direction, dissipation, preload."""
 import numpy as np
 import pytest
 
-from sim.boucwen import BoucWenDamper, BoucWenParams, prescribed_response, rk4_response
+from sim.boucwen import BoucWenDamper, BoucWenParams, prescribed_response, step_error
 from sim.fv_loops import PAPER_VOLTAGES, Stroke, boucwen_loop
 
 
@@ -12,15 +12,9 @@ def test_rk4_matches_implicit_reference_at_the_stated_step():
     # 1e-5 m; 1.2 cycles, so the reversals and the stiff yield are covered.
     stroke = Stroke(freq=10.0)
     h, t_end = 1e-5, 0.12
-    t, f = rk4_response(stroke, t_end, h, [1.0, 7.0])
-    for j, v in enumerate((1.0, 7.0)):
-        ref = prescribed_response(stroke, t, v)
-        err = np.abs(f[:, j] - ref).max() / np.abs(ref).max()
-        assert err < 1e-3, (v, err)
+    assert np.all(step_error(stroke, h, t_end) < 1e-3)
     # The step matters: five times coarser is visibly wrong (about 0.3 of peak).
-    t5, f5 = rk4_response(stroke, t_end, 5 * h, [7.0])
-    ref5 = prescribed_response(stroke, t5, 7.0)
-    assert np.abs(f5[:, 0] - ref5).max() / np.abs(ref5).max() > 0.05
+    assert step_error(stroke, 5 * h, t_end, voltages=(7.0,))[0] > 0.05
 
 
 def test_reference_does_not_depend_on_the_implicit_method():
