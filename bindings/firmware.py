@@ -146,6 +146,12 @@ class Damper:
     def params(self) -> dict:
         return struct_to_dict(self._state.p)
 
+    @property
+    def instance(self):
+        """The validated C instance (mrs_damper_f32 *), for scalar calls of
+        lib.mrs_damper_force_f32 in tight loops where numpy costs too much."""
+        return self._state
+
     def force(self, xd, sgn_xdd, v) -> np.ndarray:
         """Force (N) at stroke rate xd, sign of stroke acceleration and voltage."""
         arrays = np.broadcast_arrays(xd, sgn_xdd, v)

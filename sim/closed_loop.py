@@ -45,7 +45,9 @@ class Sensors(NamedTuple):
 
 def plant_damper(scenario: Scenario, mode: str):
     if mode in MR_MODES:
-        return AlgebraicDamper() if scenario.plant_damper == "algebraic" else BoucWenDamper()
+        if scenario.plant_damper == "boucwen":
+            return BoucWenDamper()
+        return AlgebraicDamper(xdd_eps=scenario.branch_xdd_eps, branch_tau=scenario.branch_tau)
     if mode == "passive" and scenario.car.layout == "replace":
         return LinearDamper(scenario.car.c2)
     return NoDamper()

@@ -95,21 +95,29 @@ class AlgebraicDamper:
     2/pi*fy*atan(k*xd0)/mu (~6 m/s^2 at 2 V), so near xdd = 0 the model in a
     closed loop switches branch back and forth (a relay; it chatters at the
     substep rate rather than settling on one branch).
+
+    branch_tau > 0 (s) makes the branch weight b a state that follows the
+    switch through a first-order lag, db/dt = (branch(xdd) - b)/tau,
+    integrated with the plant: the relay then slides instead of chattering,
+    and a car at rest stays at rest at any voltage. tau = 5 ms with
+    xdd_eps = 1 m/s^2 changes the RMS body acceleration on a class C road by
+    0.4 % and removes the chatter (docs/physics.md).
     """
 
-    n_states = 0
-
-    def __init__(self, params=None, xdd_eps: float = 0.0, **overrides):
-        if not (isinstance(xdd_eps, (int, float)) and math.isfinite(xdd_eps) and xdd_eps >= 0):
-            raise ValueError(f"AlgebraicDamper: xdd_eps must be a finite number >= 0 m/s^2, "
-                             f"got {xdd_eps!r}")
+    def __init__(self, params=None, xdd_eps: float = 0.0, branch_tau: float = 0.0, **overrides):
+        for name, value in (("xdd_eps", xdd_eps), ("branch_tau", branch_tau)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"AlgebraicDamper: {name} must be a finite number >= 0, "
+                                 f"got {value!r}")
         self.firmware = FirmwareDamper(params, **overrides)
         self.xdd_eps = float(xdd_eps)
+        self.branch_tau = float(branch_tau)
+        self.n_states = 1 if branch_tau > 0 else 0
         self._xdd_scale = 1.0 / xdd_eps if xdd_eps > 0 else 0.0
-        # The scalar C call, bound once: the Damper wrapper only offers array
-        # evaluation, whose numpy conversions would cost ~10x more per call
-        # than the model itself inside the plant's RK4 loop.
-        self._state = self.firmware._state
+        self._tau_inv = 1.0 / branch_tau if branch_tau > 0 else 0.0
+        # The scalar C call, bound once: the Damper wrapper's array evaluation
+        # would cost ~10x more per call than the model itself in the RK4 loop.
+        self._state = self.firmware.instance
         self._force = lib.mrs_damper_force_f32
 
     @property
@@ -117,7 +125,7 @@ class AlgebraicDamper:
         return self.firmware.params
 
     def initial_state(self) -> np.ndarray:
-        return np.zeros(0)
+        return np.zeros(self.n_states)
 
     def branch(self, xdd: float) -> float:
         """The hysteresis branch weight in [-1, 1] that the C function takes."""
@@ -126,4 +134,7 @@ class AlgebraicDamper:
         return 1.0 if xdd > 0.0 else (-1.0 if xdd < 0.0 else 0.0)
 
     def force(self, x, xd, xdd, v, zs):
+        if self.n_states:
+            b = zs[0]
+            return self._force(self._state, xd, b, v), ((self.branch(xdd) - b) * self._tau_inv,)
         return self._force(self._state, xd, self.branch(xdd), v), _NO_STATES

@@ -53,6 +53,10 @@ class Scenario:
     car: QuarterCarParams = field(default_factory=QuarterCarParams)
     sensors: SensorModel = field(default_factory=SensorModel)
     plant_damper: str = "algebraic"   # the MR damper the car really has
+    # Algebraic plant damper only: the hysteresis switch smoothed (m/s^2) and
+    # lagged (s) so that it slides instead of chattering (sim.dampers).
+    branch_xdd_eps: float = 1.0
+    branch_tau: float = 0.005
     substeps: int | None = None       # RK4 substeps per tick (None: by plant damper)
     stroke_sensor: bool = False       # the ECU also gets a stroke sensor
     ecu: dict = field(default_factory=dict)  # firmware parameter overrides ("smc.c0": ...)
@@ -83,6 +87,8 @@ class Scenario:
             "car": self.car.to_dict(),
             "sensors": asdict(self.sensors),
             "plant_damper": self.plant_damper,
+            "branch_xdd_eps": self.branch_xdd_eps,
+            "branch_tau": self.branch_tau,
             "substeps": self.n_substeps,
             "dt": self.dt,
             "stroke_sensor": self.stroke_sensor,

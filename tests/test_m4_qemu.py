@@ -94,5 +94,6 @@ def test_target_counted_instructions(runs):
     kv = target.kv
     assert kv["COUNTER_OK"] == 1
     # 2 instructions per turn; under -icount shift=0 one SysTick count is 40.
-    assert kv["CAL_2X"] - kv["CAL_1X"] == 2 * kv["CAL_ITERS"] // 40
+    # Each reading is quantised to a count, so the difference is exact to +-1.
+    assert abs((kv["CAL_2X"] - kv["CAL_1X"]) - 2 * kv["CAL_ITERS"] // 40) <= 1
     assert kv["CLEAN_2X"] > kv["CLEAN_1X"] > 0
