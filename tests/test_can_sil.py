@@ -1,0 +1,172 @@
+"""The nodes on a virtual bus: lockstep SIL equals the in-process loop through
+CodecTransport exactly; the ECU's E2E policy; logs replay byte for byte."""
+import json
+import math
+import subprocess
+import sys
+
+import can
+import numpy as np
+import pytest
+
+from bindings._mrsusp import lib
+from can_bridge import codec, contract, monitor, replay, sil
+from can_bridge.bus import resolve_config
+from can_bridge.logs import LogSink, read
+from can_bridge.ecu_node import STATUS_EVERY, EcuCore
+from can_bridge.transport import CORNER_FAILSAFE_V, CodecTransport
+from sim.closed_loop import Sensors, run_semiactive
+
+VIRTUAL = resolve_config("virtual")
+
+
+@pytest.fixture(scope="module")
+def lockstep():
+    scenario = sil.scenario_for(10.0, seed=3)
+    return scenario, sil.run(VIRTUAL, scenario, "lockstep")
+
+
+def test_lockstep_sil_equals_inprocess_codec_loop(lockstep):
+    scenario, out = lockstep
+    assert out["steps"] == 10_000
+    assert out["max_abs_voltage_diff_vs_inprocess"] == 0.0
+    assert out["frames_lost"] == 0 and out["crc_errors"] == 0
+    assert out["frames_sent"] == 10_000 * 2 + 10_000 // STATUS_EVERY
+    assert out["frames_received"] == 20_000
+    assert out["rms_body_accel"] == out["rms_body_accel_inprocess"] > 0
+    # The comparison is not between two idle runs: the ECU really controls.
+    ref = run_semiactive(scenario, CodecTransport())
+    assert np.ptp(ref.voltages) > 0.5
+
+
+def test_codec_transport_quantises_like_the_dbc():
+    t = CodecTransport()
+    s = t.sensor(Sensors(9.81 + 1e-4, -3.0000001, None))
+    assert s == Sensors(round((9.81 + 1e-4) * 512) / 512, -3.0, None)
+    assert t.command(1.0 + 1e-3) == round((1.0 + 1e-3) * 256) / 256
+    assert t.command(float("nan")) == CORNER_FAILSAFE_V
+
+
+def frame(corner, tx, body=0.1, wheel=0.2):
+    return tx.protect(codec.pack_sensor(corner, body, wheel))
+
+
+def test_ecu_answers_each_sensor_frame_and_sends_status_every_10_ticks():
+    core, tx = EcuCore(1), codec.Sender()
+    replies = [core.handle(frame(0, tx)) for _ in range(2 * STATUS_EVERY)]
+    ids = [[r.arbitration_id for r in rs] for rs in replies]
+    assert all(i[0] == lib.MRS_CAN_ID_COMMAND for i in ids)
+    assert [len(i) for i in ids].count(2) == 2 and ids[STATUS_EVERY - 1][1] == lib.MRS_CAN_ID_STATUS_BASE
+    status = codec.unpack_status(replies[-1][1])[1]
+    assert status.mode == lib.MRS_CAN_MODE_ACTIVE
+
+
+def test_ecu_commands_fail_safe_on_a_corrupted_frame_and_ignores_repeats():
+    core, tx = EcuCore(1), codec.Sender()
+    core.handle(frame(0, tx))
+    bad = frame(0, tx)
+    bad.data[3] ^= 0x10
+    cmd = codec.unpack_command(core.handle(bad)[0])
+    assert cmd.mode == lib.MRS_CAN_MODE_FAILSAFE
+    assert cmd.voltages[0] == lib.MRS_ECU_DEFAULT_FAILSAFE_V
+    assert all(math.isnan(v) for v in cmd.voltages[1:])  # corners not controlled: Invalid
+    good = frame(0, tx)
+    assert codec.unpack_command(core.handle(good)[0]).mode == lib.MRS_CAN_MODE_ACTIVE
+    assert core.handle(good) == []  # repeated: stale, no tick
+    assert core.stats()["crc_errors"] == 1 and core.stats()["sensor_frames_lost"] == 1
+
+
+def test_four_corner_ecu_sends_one_command_per_complete_tick():
+    core = EcuCore(4)
+    txs = [codec.Sender() for _ in range(4)]
+    out = [core.handle(frame(c, txs[c], body=0.1 * c)) for c in (0, 1, 2)]
+    assert out == [[], [], []]
+    cmd = codec.unpack_command(core.handle(frame(3, txs[3]))[0])
+    assert not any(math.isnan(v) for v in cmd.voltages)
+
+
+@pytest.mark.parametrize("suffix", [".blf", ".asc", ".log"])
+def test_logs_replay_to_the_same_commands(tmp_path, suffix):
+    log = tmp_path / f"run{suffix}"
+    sink = LogSink(log)
+    sil.run(VIRTUAL, sil.scenario_for(1.5, seed=1), logger=sink)
+    sink.close()
+    rep = replay.run(read(log), out=lambda line: None)
+    assert rep["commands"] == rep["commands_in_log"] == 1500
+    assert rep["commands_match_log"] is True
+
+
+def test_sil_cli_json_keys(tmp_path):
+    out = tmp_path / "sil.json"
+    p = subprocess.run([sys.executable, "-m", "can_bridge", "sil", "--interface", "virtual",
+                        "--duration", "1.5", "--pacing", "realtime", "--json", str(out)],
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stderr
+    r = json.loads(out.read_text())
+    for key in ("steps", "frames_sent", "frames_received", "frames_lost", "crc_errors",
+                "max_abs_voltage_diff_vs_inprocess", "rms_body_accel", "latency_p50_us",
+                "latency_p99_us", "latency_max_us", "deadline_misses"):
+        assert key in r, key
+    assert r["steps"] == 1500
+    assert 0 < r["latency_p50_us"] <= r["latency_p99_us"] <= r["latency_max_us"]
+    assert r["plant"]["commands_received"] + r["deadline_misses"] == r["steps"]
+
+
+def test_monitor_decodes_and_flags_e2e():
+    cfg = dict(VIRTUAL, channel="mrs-monitor-test")
+    tx_bus, rx_bus = can.Bus(**cfg), can.Bus(**cfg)
+    try:
+        tx = codec.Sender()
+        good = frame(1, tx, body=1.5)
+        bad = frame(1, tx)
+        bad.data[0] ^= 0xFF
+        for f in (good, good, bad, codec.pack_command([0.5, 0, 0, 0])):
+            tx_bus.send(f)
+        lines = []
+        monitor.run(rx_bus, contract.load(), cfg, count=4, out=lines.append)
+    finally:
+        tx_bus.shutdown()
+        rx_bus.shutdown()
+    assert "MRS_Sensor_FR" in lines[0] and "BodyAcc=1.5" in lines[0] and "E2E INITIAL" in lines[0]
+    assert "E2E REPEATED" in lines[1]
+    assert "E2E WRONG_CRC" in lines[2] and "cantools: CRC bad" in lines[2]
+    assert "MRS_Command" in lines[3] and "Voltage_FL=0.5" in lines[3] and "E2E WRONG_CRC" in lines[3]
+
+
+def test_plant_stub_against_ecu_core_without_sim():
+    """The plant node drives any object with the PlantSide interface."""
+    class Stub:
+        n_ticks, dt = 50, 0.001
+
+        def __init__(self):
+            self.applied = []
+
+        def sensors(self):
+            return Sensors(0.01 * len(self.applied), 0.0, None)
+
+        def apply(self, v):
+            self.applied.append(v)
+
+        def metrics(self):
+            return {"rms_body_accel": 0.0}
+
+    import threading
+
+    from can_bridge.ecu_node import serve
+    from can_bridge.plant_node import PlantNode
+    cfg = dict(VIRTUAL, channel="mrs-stub-test")
+    ecu_bus, plant_bus = can.Bus(**cfg), can.Bus(**cfg)
+    stop = threading.Event()
+    t = threading.Thread(target=serve, args=(ecu_bus, EcuCore(1), cfg), kwargs={"stop": stop})
+    t.start()
+    try:
+        stub = Stub()
+        stats = PlantNode(stub).run(plant_bus, cfg)
+    finally:
+        stop.set()
+        t.join()
+        ecu_bus.shutdown()
+        plant_bus.shutdown()
+    assert len(stub.applied) == 50 and stats["commands_received"] == 50
+    vlaw = EcuCore(1).ecus[0]
+    assert all(vlaw.vmin <= v <= vlaw.vmax for v in stub.applied)
