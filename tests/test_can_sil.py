@@ -170,3 +170,31 @@ def test_plant_stub_against_ecu_core_without_sim():
     assert len(stub.applied) == 50 and stats["commands_received"] == 50
     vlaw = EcuCore(1).ecus[0]
     assert all(vlaw.vmin <= v <= vlaw.vmax for v in stub.applied)
+
+
+def test_ecu_and_plant_as_separate_processes(tmp_path):
+    """`ecu` and `plant` as two processes over a bus that crosses processes
+    (python-can's udp_multicast here; socketcan vcan0 in the qemu guest):
+    the plant's voltages equal the in-process codec loop's exactly."""
+    import hashlib
+    import os
+    group = f"239.74.{os.getpid() % 250}.{(os.getpid() // 250) % 250 + 1}"  # private to this test
+    bus = ["--interface", "udp_multicast", "--channel", group]
+    run = [sys.executable, "-m", "can_bridge"]
+    ecu = subprocess.Popen(run + ["ecu", *bus, "--idle-exit", "1", "--duration", "60"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        plant = subprocess.run(run + ["plant", *bus, "--duration", "2", "--seed", "5"],
+                               capture_output=True, text=True, timeout=60)
+        ecu_out, ecu_err = ecu.communicate(timeout=30)
+    finally:
+        if ecu.poll() is None:
+            ecu.kill()
+    assert plant.returncode == 0, plant.stderr
+    assert ecu.returncode == 0, ecu_err
+    stats = json.loads(plant.stdout)
+    assert stats["commands_received"] == stats["steps"] == 2000
+    assert stats["ticks_without_command"] == 0 and stats["command_frames_lost"] == 0
+    ref = run_semiactive(sil.scenario_for(2.0, seed=5), CodecTransport())
+    assert stats["voltages_sha"] == hashlib.sha256(ref.voltages.tobytes()).hexdigest()[:16]
+    assert json.loads(ecu_out)["sensor_frames"] >= 2000
