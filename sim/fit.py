@@ -26,7 +26,7 @@ per-run viscous slopes; the better result is kept.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -86,6 +86,9 @@ def prepare(t, x, v, force, xd=None, xdd=None, window: float = 0.02) -> TestData
     which needs uniform sampling within each run."""
     t, x, v, force = (np.asarray(a, dtype=float) for a in (t, x, v, force))
     run = split_runs(t, v)
+    for r in np.unique(run):
+        if not np.any(force[run == r]):
+            raise DataError(f"run {r + 1} (from t = {t[run == r][0]:g} s): the force is all zero")
     vel = np.empty_like(x) if xd is None else np.asarray(xd, dtype=float)
     acc = np.empty_like(x) if xdd is None else np.asarray(xdd, dtype=float)
     notes = []
@@ -93,8 +96,10 @@ def prepare(t, x, v, force, xd=None, xdd=None, window: float = 0.02) -> TestData
         i = np.flatnonzero(run == r)
         if xd is not None and xdd is not None:
             continue
+        if i.size < 10:
+            raise DataError(f"run {r + 1} (from t = {t[i[0]]:g} s) has {i.size} samples")
         dt = np.diff(t[i])
-        if i.size < 3 or np.ptp(dt) > 0.01 * dt.mean():
+        if np.ptp(dt) > 0.01 * dt.mean():
             raise DataError(f"run {r + 1} (from t = {t[i[0]]:g} s): sampling is not uniform; "
                             "resample it, or give velocity and acceleration columns")
         n = int(round(window / dt.mean())) // 2 * 2 + 1
@@ -169,7 +174,7 @@ def fit_runs(data: TestData) -> list[dict]:
     return out
 
 
-def _sigmoid_start(name, volts, values, d):
+def _sigmoid_start(volts, values, d):
     """a, b, c of a/(1 + b exp(-c (V - d))) through the per-run values,
     evaluated by the firmware (f0 alone: cb = fy = 0, xd = 0)."""
     volts, values = np.asarray(volts), np.asarray(values)
@@ -185,7 +190,8 @@ def _sigmoid_start(name, volts, values, d):
 
 
 def _g_start(volts, cbs, held):
-    """cb, k2, a2, p with cb*g(V) through the per-run viscous slopes."""
+    """k2, a2, p of g(V) such that cb*g(V) goes through the per-run viscous
+    slopes (cb fitted alongside)."""
     volts, cbs = np.asarray(volts), np.asarray(cbs)
 
     def resid(theta):
@@ -193,7 +199,7 @@ def _g_start(volts, cbs, held):
         d = damper("eq2", {"g_k2": k2, "g_a2": a2, "g_p": p, "g_i0": held["g_i0"]})
         return (cb * np.array([d.gain(v) for v in volts]) - cbs) / cbs.max()
 
-    return _solve(resid, ("cb",) + G_NAMES, (cbs.min(), 10.0, 0.5, 0.5)).x
+    return _solve(resid, ("cb",) + G_NAMES, (cbs.min(), 10.0, 0.5, 0.5)).x[1:]
 
 
 @dataclass
@@ -206,7 +212,6 @@ class FitResult:
     nfev: int
     seconds: float
     start: str
-    notes: list = field(default_factory=list)
 
 
 def evaluate(data: TestData, model: str, params: dict) -> list[dict]:
@@ -225,8 +230,10 @@ def evaluate(data: TestData, model: str, params: dict) -> list[dict]:
     return out
 
 
-def fit(data: TestData, model: str, per_run: list[dict] | None = None) -> FitResult:
-    """Joint fit of one model over every run of `data`."""
+def fit(data: TestData, model: str, per_run: list[dict] | None = None,
+        eq1: FitResult | None = None) -> FitResult:
+    """Joint fit of one model over every run of `data`; for eq2, `eq1` (an
+    eq1 fit of the same data) saves fitting eq. (1) again for its start."""
     t_start = time.perf_counter()
     levels = {round(float(data.v[i].mean()), 2) for i in data.runs}
     if len(levels) < 3:
@@ -251,19 +258,23 @@ def fit(data: TestData, model: str, per_run: list[dict] | None = None) -> FitRes
         for s in SIGMOIDS:
             scaled = [r[s] / (1.0 if s == "k" else g) for r, g in zip(per_run, gain)]
             x0.update(zip((f"{s}.a", f"{s}.b", f"{s}.c"),
-                          _sigmoid_start(s, volts, scaled, held[f"{s}.d"])))
+                          _sigmoid_start(volts, scaled, held[f"{s}.d"])))
         return [x0[n] for n in EQ1_NAMES]
 
     starts = {"per-run values": eq1_start([1.0] * len(per_run))}
     if model == "eq2":
-        eq1 = _solve(_residual(data, weight, held, "eq1", EQ1_NAMES), EQ1_NAMES,
-                     starts.pop("per-run values"), max_nfev=400)
+        nfev = 0
+        if eq1 is None:
+            sol = _solve(_residual(data, weight, held, "eq1", EQ1_NAMES), EQ1_NAMES,
+                         starts["per-run values"], max_nfev=400)
+            x1, nfev = list(sol.x), sol.nfev
+        else:
+            x1 = [eq1.params[n] for n in EQ1_NAMES]
         # g ~ 1 (p small) with non-zero sensitivities to k2, a2, p.
-        starts = {"eq1 fit, g ~ 1": list(eq1.x) + [10.0, 0.5, 1e-3]}
-        cb, k2, a2, p = _g_start(volts, [r["cb"] for r in per_run], held)
+        starts = {"eq1 fit, g ~ 1": x1 + [10.0, 0.5, 1e-3]}
+        k2, a2, p = _g_start(volts, [r["cb"] for r in per_run], held)
         d = damper("eq2", {"g_k2": k2, "g_a2": a2, "g_p": p, "g_i0": held["g_i0"]})
         starts["g(V) from per-run slopes"] = eq1_start([d.gain(v) for v in volts]) + [k2, a2, p]
-        nfev = eq1.nfev
     else:
         nfev = 0
     best, best_start = None, ""

@@ -151,7 +151,9 @@ def run(args) -> int:
                    cols.get("velocity"), cols.get("acceleration"), args.deriv_window)
     per_run = fit_runs(data)
     models = ("eq1", "eq2") if args.model == "both" else (args.model,)
-    results = {m: fit(data, m, per_run) for m in models}
+    results = {}
+    for m in models:
+        results[m] = fit(data, m, per_run, results.get("eq1"))
     best = min(results.values(), key=lambda r: sum(e["rms_pct_peak"] ** 2 for e in r.errors))
     report = {"data": str(args.data), "derivatives": data.deriv,
               "objective": "sum over runs of (RMS error / peak |F|)^2",
