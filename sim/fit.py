@@ -130,7 +130,7 @@ def _bounds(names):
 def _solve(fun, names, x0, **kw):
     lo, hi = _bounds(names)
     x0 = np.clip(np.asarray(x0, dtype=float), lo, hi)
-    return least_squares(fun, x0, bounds=(lo, hi), x_scale="jac", **DIFF, **kw)
+    return least_squares(fun, x0, bounds=(lo, hi), x_scale="jac", tr_solver="lsmr", **DIFF, **kw)
 
 
 def _constant_params(theta) -> dict:

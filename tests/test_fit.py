@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from bindings.firmware import Damper
-from sim.fit import damper, split_runs
+from sim.fit import damper, fit, prepare, split_runs
 from sim.fit_cli import c_float, macro, main, make_demo_data, read_csv, read_header
 from sim.fv_loops import PAPER_VOLTAGES, Stroke, firmware_loop
 
@@ -153,3 +153,24 @@ def test_cli_error_is_clean_from_the_shell(tmp_path):
     r = subprocess.run([sys.executable, "-m", "sim", "fit", str(tmp_path / "nope.csv")],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 1 and "cannot read" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_eq2_fit_finds_a_voltage_gain_that_eq1_cannot_represent():
+    # Firmware eq. (2) data with a strong g(V) (1.27 at 1 V to 3.69 at 7 V,
+    # scaling cb too), velocity and acceleration given: eq. (2) fits to the
+    # noise and finds g(V); eq. (1), with one cb, cannot.
+    rng = np.random.default_rng(2)
+    truth = Damper(model=2, cb=800.0, xd0=-0.03, g_k2=20.0, g_a2=0.5, g_p=0.5)
+    loops = [firmware_loop(v, stroke=Stroke(fs=200.0, cycles=2), damper=truth)
+             for v in PAPER_VOLTAGES]
+    cat = {k: np.concatenate([getattr(l, k) for l in loops]) for k in ("t", "x", "xd", "xdd")}
+    volts = np.concatenate([np.full(l.t.size, l.voltage) for l in loops])
+    noise = 3.0
+    force = np.concatenate([l.force for l in loops]) + rng.normal(0.0, noise, volts.size)
+    data = prepare(cat["t"], cat["x"], volts, force, cat["xd"], cat["xdd"])
+    eq1 = fit(data, "eq1")
+    eq2 = fit(data, "eq2", eq1=eq1)
+    for e1, e2, v in zip(eq1.errors, eq2.errors, PAPER_VOLTAGES):
+        assert e2["rms_N"] < 1.3 * noise, e2
+        assert e2["gain"] == pytest.approx(truth.gain(v), rel=0.03)
+    assert eq1.errors[-1]["rms_N"] > 5 * noise
