@@ -108,6 +108,8 @@ class PlantNode:
                     deadline = None
                 t_send = self._send_sensors(bus, self.plant.sensors())
                 v = self._command(bus, deadline if deadline else t_send + self.command_timeout)
+                if v is not None and deadline is not None and time.perf_counter() > deadline:
+                    v, self.late = None, self.late + 1  # arrived, but after its tick
                 if v is None:
                     self.missing += 1
                     if self.pacing == "lockstep":

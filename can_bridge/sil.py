@@ -45,7 +45,7 @@ def run(config: dict, scenario, pacing: str = "lockstep", logger=None) -> dict:
             errors.append(exc)
             stop.set()
 
-    thread = threading.Thread(target=ecu_thread, name="ecu", daemon=True)
+    thread = threading.Thread(target=ecu_thread, name="ecu")
     # Two Python nodes share one GIL: a 5 ms default switch interval would
     # let one node starve the other for 5 control ticks.
     switch = sys.getswitchinterval()
@@ -57,7 +57,7 @@ def run(config: dict, scenario, pacing: str = "lockstep", logger=None) -> dict:
         plant_stats = node.run(plant_bus, config)
     finally:
         stop.set()
-        thread.join(timeout=5)
+        thread.join()  # serve() sees stop within one 50 ms receive timeout
         sys.setswitchinterval(switch)
         ecu_bus.shutdown()
         plant_bus.shutdown()
