@@ -8,6 +8,7 @@ passed on as constants, so Python reads limits and flags from the headers.
     python bindings/build_ffi.py --lib build/host/libmrsusp.a --tmp build/host/cffi
 """
 import argparse
+import os
 import pathlib
 import re
 import shutil
@@ -62,7 +63,11 @@ def build(module, header, include_dirs, lib, tmpdir):
     built = pathlib.Path(ffi.compile(tmpdir=str(tmp), verbose=False))
     # Install next to the package that imports it: module a.b -> ROOT/a/
     dest = ROOT.joinpath(*module.split(".")[:-1]) / built.name
-    shutil.copy2(built, dest)
+    # Copy then rename: a process that has the old module loaded keeps its
+    # mapping (a copy over the same inode would crash it mid-run).
+    tmp_dest = dest.with_name(dest.name + ".tmp")
+    shutil.copy2(built, tmp_dest)
+    os.replace(tmp_dest, dest)
     return dest
 
 
