@@ -9,5 +9,6 @@
 #include "mrs_estimator.h"
 #include "mrs_ecu.h"
 #include "mrs_can.h"
+#include "mrs_supervisor.h"
 
 #endif /* MRSUSP_H */

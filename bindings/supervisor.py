@@ -1,0 +1,100 @@
+"""The fail-safe supervisor of one corner (mrs_supervisor.h) from Python:
+raw python-can frames in, the tick's voltage, mode and fault bits out.
+
+Parameters and defaults come from the firmware (mrs_sup_params_default_f32);
+overrides go into the C struct, and init refuses invalid ones with a
+ParameterError naming the field.
+"""
+from __future__ import annotations
+
+from bindings._mrsusp import ffi, lib
+from bindings.firmware import check, set_fields
+
+# Fault bit name -> mask, read from the header (MRS_SUP_FAULT_* and MRS_FLAG_*).
+FAULT_BITS = {name.removeprefix("MRS_SUP_FAULT_"): getattr(lib, name)
+              for name in dir(lib) if name.startswith("MRS_SUP_FAULT_") and name != "MRS_SUP_FAULT_MASK"}
+FAULT_BITS.update({name.removeprefix("MRS_FLAG_"): getattr(lib, name)
+                   for name in dir(lib) if name.startswith("MRS_FLAG_")})
+MODES = {lib.MRS_CAN_MODE_INIT: "INIT", lib.MRS_CAN_MODE_ACTIVE: "ACTIVE",
+         lib.MRS_CAN_MODE_DEGRADED: "DEGRADED", lib.MRS_CAN_MODE_FAILSAFE: "FAILSAFE"}
+
+
+def fault_names(bits: int) -> list[str]:
+    return [name for name, mask in sorted(FAULT_BITS.items(), key=lambda kv: kv[1]) if bits & mask]
+
+
+def default_params(ecu: dict | None = None, **overrides):
+    """A fresh mrs_sup_params_f32: firmware defaults, ECU overrides under
+    `ecu`, then the supervisor's own (corner, timeout_ticks, slew, ...)."""
+    p = ffi.new("mrs_sup_params_f32 *")
+    lib.mrs_sup_params_default_f32(p)
+    set_fields(p.ecu, ecu or {})
+    set_fields(p[0], overrides)
+    return p
+
+
+class Supervisor:
+    """One corner: `rx(frame)` for every received frame, `tick()` once per period."""
+
+    def __init__(self, corner: int = 0, ecu: dict | None = None, **overrides):
+        self._params = default_params(ecu, corner=corner, **overrides)
+        self._state = ffi.new("mrs_sup_f32 *")
+        self._frame = ffi.new("mrs_can_frame *")
+        self._lost = ffi.new("uint8_t *")
+        self._out = ffi.new("mrs_sup_out_f32 *")
+        check(lib.mrs_sup_init_f32(self._state, self._params))
+
+    def restart(self) -> None:
+        """Power-on again: all state lost, same parameters."""
+        check(lib.mrs_sup_init_f32(self._state, self._params))
+
+    @property
+    def params(self):
+        return self._state.p
+
+    @property
+    def vmin(self) -> float:
+        return self._state.p.ecu.vlaw.vmin
+
+    @property
+    def vmax(self) -> float:
+        return self._state.p.ecu.vlaw.vmax
+
+    @property
+    def v_failsafe(self) -> float:
+        return self._state.p.ecu.v_failsafe
+
+    @property
+    def slew_step(self) -> float:
+        """V per tick of the fail-safe and recovery ramps."""
+        return self._state.slew_step
+
+    @property
+    def failsafe_bound_ticks(self) -> int:
+        return lib.mrs_sup_failsafe_bound_ticks(self._state)
+
+    def rx_raw(self, can_id: int, dlc: int, data: bytes) -> tuple[int, int]:
+        """One frame as (id with MRS_CAN_ID_*_FLAG bits, dlc, up to 8 bytes);
+        returns (mrs_e2e_status_t, frames lost)."""
+        f = self._frame
+        f.id, f.dlc = can_id, dlc
+        data = bytes(data)[:8]
+        f.data[0:8] = data + bytes(8 - len(data))
+        return lib.mrs_sup_rx_f32(self._state, f, self._lost), self._lost[0]
+
+    def rx(self, msg) -> tuple[int, int]:
+        """One python-can Message (extended and remote flags carried over)."""
+        can_id = msg.arbitration_id
+        if msg.is_extended_id:
+            can_id |= lib.MRS_CAN_ID_EXTENDED_FLAG
+        if msg.is_remote_frame:
+            can_id |= lib.MRS_CAN_ID_REMOTE_FLAG
+        return self.rx_raw(can_id, msg.dlc, msg.data)
+
+    def tick(self):
+        """One control period; returns the reused C output struct."""
+        lib.mrs_sup_tick_f32(self._state, self._out)
+        return self._out
+
+    def clear_faults(self) -> None:
+        lib.mrs_sup_clear_faults_f32(self._state)
