@@ -90,9 +90,10 @@ class ProgressLine:
     """`done/total` with the point just finished and the time left, on stderr:
     rewritten in place on a terminal, one line per tenth of the grid otherwise."""
 
-    def __init__(self, stream=sys.stderr):
-        self.stream, self.t0 = stream, time.perf_counter()
-        self.tty = stream.isatty()
+    def __init__(self, stream=None):
+        self.stream = stream if stream is not None else sys.stderr
+        self.t0 = time.perf_counter()
+        self.tty = self.stream.isatty()
         self._shown = 0
 
     def __call__(self, done: int, total: int, point: tuple) -> None:
