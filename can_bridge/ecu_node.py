@@ -1,11 +1,13 @@
 """The ECU node: sensor frames in, the C firmware's command and status out.
 
 EcuCore is the node without a bus (frame in, frames out), so the same code
-serves a live bus (serve) and a log replay. One firmware instance per
-controlled corner. Until the fail-safe mode machine exists, the E2E policy is
-the simplest safe one: a frame whose data is not usable (mrs_can_e2e_usable)
-steps the firmware with NaN inputs, which commands its fail-safe voltage and
-reports mode FailSafe; a repeated frame is stale and ignored (no tick).
+serves a live bus (serve) and a log replay. One C fail-safe supervisor
+(bindings.supervisor, mrs_supervisor.h) per controlled corner gets the raw
+frames and decides: E2E check, plausibility, mode and voltage are the
+board's logic, not Python's. handle() is event-driven: each sensor frame of a
+corner is one control tick, except a repeated or foreign-ID frame, which is
+ignored (no tick). A time-triggered caller (the fault harness) uses
+receive() for every frame and tick() once per period instead.
 """
 from __future__ import annotations
 
@@ -16,7 +18,7 @@ from collections import Counter
 import can
 
 from bindings._mrsusp import lib
-from bindings.firmware import Ecu
+from bindings.supervisor import Supervisor
 from can_bridge import codec
 from can_bridge.bus import operation_error
 from can_bridge.transport import command_voltages
@@ -31,8 +33,7 @@ class EcuCore:
         if not 1 <= corners <= codec.CORNERS:
             raise ValueError(f"corners must be 1..{codec.CORNERS}, got {corners}")
         self.corners = tuple(range(corners))
-        self.ecus = {c: Ecu(**(ecu_overrides or {})) for c in self.corners}
-        self.rx = {c: codec.Receiver(lib.MRS_CAN_MSG_SENSOR_FL + c, max_delta) for c in self.corners}
+        self.ecus = {c: Supervisor(c, ecu_overrides, e2e_max_delta=max_delta) for c in self.corners}
         self.command_tx = codec.Sender()
         self.status_tx = {c: codec.Sender() for c in self.corners}
         self.voltage: dict = {}
@@ -45,33 +46,38 @@ class EcuCore:
 
     def handle(self, msg: can.Message) -> list[can.Message]:
         """Frames to send in answer to one received frame (none for most)."""
+        corner = self.receive(msg)
+        return [] if corner is None else self.tick(corner)
+
+    def receive(self, msg: can.Message) -> int | None:
+        """Give a frame to its corner's supervisor; the corner if the frame
+        calls for an event-driven tick, else None."""
         corner = codec.msg_index(msg.arbitration_id) - lib.MRS_CAN_MSG_SENSOR_FL
         if corner not in self.corners:
-            return []
-        status, lost = self.rx[corner].check(msg)
+            return None
+        st, lost = self.ecus[corner].rx(msg)
+        status = codec.E2EStatus(st)
         self.e2e[status.name] += 1
         self.lost += lost
-        if status in IGNORED:
-            return []
-        if codec.usable(status):
-            _, s = codec.unpack_sensor(msg)
-        else:
-            s = codec.SensorValues(math.nan, math.nan, None)
-        o = self.ecus[corner].step_raw(s.body_acc, s.wheel_acc, s.stroke)
+        return None if status in IGNORED else corner
+
+    def tick(self, corner: int) -> list[can.Message]:
+        """One control period of a corner: the command once every corner has
+        ticked, the status every STATUS_EVERY ticks."""
+        o = self.ecus[corner].tick()
         self.voltage[corner] = o.voltage
-        ok = codec.usable(status) and not (o.flags & lib.MRS_FLAG_INPUT_INVALID)
-        self.mode[corner] = lib.MRS_CAN_MODE_ACTIVE if ok else lib.MRS_CAN_MODE_FAILSAFE
+        self.mode[corner] = o.mode
         out = []
         self._fresh.add(corner)
         if self._fresh.issuperset(self.corners):  # every corner has its new sample
             self._fresh.clear()
-            mode = max(self.mode.values())  # FailSafe (3) > Degraded > Active
+            mode = max(self.mode.values())  # FailSafe (3) > Degraded > Active > Init
             out.append(self.command_tx.protect(codec.pack_command(command_voltages(self.voltage), mode)))
             self.sent["command"] += 1
         self._ticks[corner] += 1
         if self._ticks[corner] % STATUS_EVERY == 0:
-            frame = codec.pack_status(corner, self.mode[corner],
-                                      o.flags & lib.MRS_CAN_FAULTS_ECU_MASK, o.fc, o.fd_est)
+            fc, fd = (o.ecu.fc, o.ecu.fd_est) if o.stepped else (math.nan, math.nan)
+            frame = codec.pack_status(corner, o.mode, o.faults, fc, fd)
             out.append(self.status_tx[corner].protect(frame))
             self.sent["status"] += 1
         return out

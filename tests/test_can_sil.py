@@ -61,19 +61,40 @@ def test_ecu_answers_each_sensor_frame_and_sends_status_every_10_ticks():
     assert status.mode == lib.MRS_CAN_MODE_ACTIVE
 
 
-def test_ecu_commands_fail_safe_on_a_corrupted_frame_and_ignores_repeats():
+def test_ecu_degrades_on_a_corrupted_frame_and_ignores_repeats():
+    """The C supervisor's policy (mrs_supervisor.h): one bad frame gives no
+    new data, so the last voltage is held in mode Degraded; recovery takes
+    MRS_SUP_DEFAULT_RECOVERY_FRAMES clean ticks."""
     core, tx = EcuCore(1), codec.Sender()
-    core.handle(frame(0, tx))
+    first = codec.unpack_command(core.handle(frame(0, tx))[0])
     bad = frame(0, tx)
     bad.data[3] ^= 0x10
     cmd = codec.unpack_command(core.handle(bad)[0])
-    assert cmd.mode == lib.MRS_CAN_MODE_FAILSAFE
-    assert cmd.voltages[0] == lib.MRS_ECU_DEFAULT_FAILSAFE_V
+    assert cmd.mode == lib.MRS_CAN_MODE_DEGRADED
+    assert cmd.voltages[0] == first.voltages[0]
     assert all(math.isnan(v) for v in cmd.voltages[1:])  # corners not controlled: Invalid
     good = frame(0, tx)
-    assert codec.unpack_command(core.handle(good)[0]).mode == lib.MRS_CAN_MODE_ACTIVE
-    assert core.handle(good) == []  # repeated: stale, no tick
+    assert codec.unpack_command(core.handle(good)[0]).mode == lib.MRS_CAN_MODE_DEGRADED
+    assert core.handle(good) == []  # repeated: stale, no tick (but seen: the next tick is not clean)
+    modes = [codec.unpack_command(core.handle(frame(0, tx))[0]).mode
+             for _ in range(lib.MRS_SUP_DEFAULT_RECOVERY_FRAMES + 1)]
+    assert modes[-2:] == [lib.MRS_CAN_MODE_DEGRADED, lib.MRS_CAN_MODE_ACTIVE]
     assert core.stats()["crc_errors"] == 1 and core.stats()["sensor_frames_lost"] == 1
+
+
+def test_ecu_commands_fail_safe_after_timeout_ticks_of_corrupted_frames():
+    core, tx = EcuCore(1), codec.Sender()
+    core.handle(frame(0, tx))
+    modes, volts = [], []
+    for _ in range(core.ecus[0].failsafe_bound_ticks):
+        bad = frame(0, tx)
+        bad.data[0] ^= 0xFF
+        cmd = codec.unpack_command(core.handle(bad)[0])
+        modes.append(cmd.mode)
+        volts.append(cmd.voltages[0])
+    n = lib.MRS_SUP_DEFAULT_TIMEOUT_TICKS
+    assert modes[n - 2] == lib.MRS_CAN_MODE_DEGRADED and modes[n - 1] == lib.MRS_CAN_MODE_FAILSAFE
+    assert volts[-1] == lib.MRS_ECU_DEFAULT_FAILSAFE_V
 
 
 def test_four_corner_ecu_sends_one_command_per_complete_tick():
