@@ -65,9 +65,14 @@ def run_study(cfg: StudyConfig, log=print) -> dict:
 
 
 def voltage_use(r) -> dict:
-    v = r.voltages
+    """How much the semi-active law used the damper, and why (per tick)."""
+    v, fc = r.voltages, r.fc
+    xd = r.record["xd"][:-1]  # the stroke rate at the start of each tick
     return {"mean_voltage": float(np.mean(v)), "share_ticks_above_vmin": float(np.mean(v > 0.0)),
-            "share_ticks_at_vmax": float(np.mean(v >= np.max(v))) if np.max(v) > 0 else 0.0}
+            "share_ticks_at_vmax": float(np.mean(v >= np.max(v))) if np.max(v) > 0 else 0.0,
+            "share_ticks_smc_demands_force": float(np.mean(fc != 0.0)),
+            "share_ticks_demand_along_stroke": float(np.mean(fc * xd > 0.0)),
+            "share_ticks_body_acc_against_stroke": float(np.mean(r.record["z2dd"][:-1] * xd < 0.0))}
 
 
 def claims(modes: dict) -> list[dict]:

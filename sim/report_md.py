@@ -76,11 +76,12 @@ def render(res: dict) -> str:
         "",
         f"Why: the semi-active controller raises the coil voltage above 0 V on only "
         f"{vu['share_ticks_above_vmin']:.1%} of the ticks (mean {vu['mean_voltage']:.3f} V). "
-        "The law of eqs. (15)-(17) acts only while the demanded force fc and the damper force "
-        "have the same sign, and the skyhook SMC acts only while s·ds/dt > 0. With "
-        "s = z2dd + λ·z2d dominated by the body acceleration, the demanded force mostly opposes "
-        "the stroke rate, so the damper stays near 0 V and the semi-active car behaves like "
-        "the MR damper at 0 V (compare the rows `semi-active` and `mr-0v`).",
+        f"The skyhook SMC demands a force (s·ds/dt > 0) on {vu['share_ticks_smc_demands_force']:.0%} "
+        f"of the ticks, but that demand points along the stroke rate, the only direction a "
+        f"damper can push, on just {vu['share_ticks_demand_along_stroke']:.0%}: "
+        "s = z2dd + λ·z2d carries the body acceleration, which opposes the stroke rate on "
+        f"{vu['share_ticks_body_acc_against_stroke']:.0%} of the ticks. The law of eqs. (15)-(17) then clips to 0 V, and the semi-active car "
+        "behaves like the MR damper at 0 V (compare the rows `semi-active` and `mr-0v`).",
         "",
     ]
     for name, v in res["variants"].items():
@@ -89,7 +90,7 @@ def render(res: dict) -> str:
                                   "matches the car)"}.get(name, name)
         parts += [f"## {title}", table(v["modes"]), ""]
         if v["claims"]:
-            parts += verdict(v["claims"], CLOSE_SHARE)
+            parts += verdict(v["claims"], CLOSE_SHARE) + [""]
         parts += [f"Semi-active voltage above 0 V on {v['voltage_use']['share_ticks_above_vmin']:.1%} "
                   f"of the ticks (mean {v['voltage_use']['mean_voltage']:.3f} V).", ""]
     parts += [
