@@ -17,7 +17,8 @@ import numpy as np
 
 from bindings import firmware as fw
 from sim import figures
-from sim.closed_loop import MODES, run
+from sim.closed_loop import MODES
+from sim.fastsim import run_fast
 from sim.fv_loops import paper_loops
 from sim.quarter_car import QuarterCarParams
 from sim.roads import RandomRoad
@@ -37,7 +38,6 @@ class StudyConfig:
     duration: float = 10.0
     road_class: str = "C"
     speed: float = 20.0
-    boucwen_duration: float = 5.0   # the stiff reference plant is ~70x slower
 
     def scenario(self, **changes) -> Scenario:
         road = RandomRoad(self.road_class, self.speed, duration=self.duration, seed=self.seed)
@@ -49,17 +49,16 @@ def run_study(cfg: StudyConfig, log=print) -> dict:
     variants = {
         "paper": (cfg.scenario(), MODES),
         "mr_replaces_c2": (cfg.scenario(car=QuarterCarParams(layout="replace")), MODES),
-        "boucwen_plant": (dataclasses.replace(
-            cfg.scenario(plant_damper="boucwen"),
-            road=RandomRoad(cfg.road_class, cfg.speed, duration=cfg.boucwen_duration, seed=cfg.seed)),
-            ("passive", "semi-active", "mr-0v")),
+        "boucwen_plant": (cfg.scenario(plant_damper="boucwen"), MODES),
     }
     out = {}
     for name, (scenario, modes) in variants.items():
         out[name] = {}
         for mode in modes:
             t0 = time.perf_counter()
-            out[name][mode] = run(scenario, mode)
+            # The C whole-run path: bit-identical to sim.closed_loop.run
+            # (tests/test_fastsim.py), 13x (algebraic) to 100x (Bouc-Wen) faster.
+            out[name][mode] = run_fast(scenario, mode)
             log(f"  {name:15s} {mode:12s} {time.perf_counter() - t0:5.1f} s")
     return out
 

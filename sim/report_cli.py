@@ -28,7 +28,7 @@ def main(argv) -> int:
     args = parser(name).parse_args(rest)
     try:
         cfg = StudyConfig(seed=args.seed, duration=args.duration, road_class=args.road_class,
-                          speed=args.speed, boucwen_duration=min(args.duration, StudyConfig.boucwen_duration))
+                          speed=args.speed)
         if args.out.exists() and not args.out.is_dir():
             raise ValueError(f"--out {args.out} exists and is not a folder")
         res = write(args.out, cfg)
