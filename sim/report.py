@@ -19,6 +19,7 @@ from bindings import firmware as fw
 from sim import figures
 from sim.closed_loop import MODES
 from sim.fastsim import run_fast
+from sim.fit import fit, prepare
 from sim.fv_loops import paper_loops
 from sim.quarter_car import QuarterCarParams
 from sim.roads import RandomRoad
@@ -44,12 +45,26 @@ class StudyConfig:
         return dataclasses.replace(Scenario(road=road), **changes)
 
 
-def run_study(cfg: StudyConfig, log=print) -> dict:
+def fitted_ecu_damper(loops: dict) -> tuple[dict, list]:
+    """Eq. (2) fitted by `sim fit`'s method to the Bouc-Wen loops: the ECU
+    overrides for its embedded model, and the fit error per voltage."""
+    bw = loops["boucwen"]
+    cat = lambda key: np.concatenate([getattr(lp, key) for lp in bw])  # noqa: E731
+    # each loop's own time axis restarts, so the runs split on voltage and time
+    data = prepare(cat("t"), cat("x"), np.concatenate([np.full(lp.t.size, lp.voltage) for lp in bw]),
+                   cat("force"), cat("xd"), cat("xdd"))
+    result = fit(data, "eq2")
+    return {f"damper.{k}": v for k, v in result.params.items()}, result.errors
+
+
+def run_study(cfg: StudyConfig, loops: dict, log=print) -> dict:
     """All runs of the study: {variant: {mode: RunResult}}."""
+    fitted, _ = fitted_ecu_damper(loops)
     variants = {
         "paper": (cfg.scenario(), MODES),
         "mr_replaces_c2": (cfg.scenario(car=QuarterCarParams(layout="replace")), MODES),
         "boucwen_plant": (cfg.scenario(plant_damper="boucwen"), MODES),
+        "boucwen_plant_fitted_ecu": (cfg.scenario(plant_damper="boucwen", ecu=fitted), MODES),
     }
     out = {}
     for name, (scenario, modes) in variants.items():
@@ -150,8 +165,8 @@ def write(out: pathlib.Path, cfg: StudyConfig, log=print) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     log("closed-loop runs:")
-    study = run_study(cfg, log)
     loops = paper_loops()
+    study = run_study(cfg, loops, log)
     res = results_json(cfg, study, loops)
     log("figures:")
     paths = figures.fv_loops(loops, out)

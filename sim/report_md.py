@@ -87,7 +87,10 @@ def render(res: dict) -> str:
     for name, v in res["variants"].items():
         title = {"mr_replaces_c2": "Variant: the MR damper replaces c2 (a real car's layout)",
                  "boucwen_plant": "Variant: Bouc-Wen plant damper (the ECU's model no longer "
-                                  "matches the car)"}.get(name, name)
+                                  "matches the car)",
+                 "boucwen_plant_fitted_ecu": "Variant: Bouc-Wen plant, ECU model fitted to it "
+                                             "(eq. 2 by `sim fit`'s least squares on the Bouc-Wen "
+                                             "loops)"}.get(name, name)
         parts += [f"## {title}", table(v["modes"]), ""]
         if v["claims"]:
             parts += verdict(v["claims"], CLOSE_SHARE) + [""]

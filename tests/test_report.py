@@ -24,6 +24,10 @@ def test_results_json_has_every_mode_and_metric(report):
         assert set(METRICS) <= set(m) and all(v >= 0 for v in m.values())
     assert res["seed"] == 4 and res["scenario"]["road"]["seed"] == 4
     assert res["firmware_params"]["smc"]["c0"] == -5000.0
+    assert set(res["variants"]) == {"mr_replaces_c2", "boucwen_plant", "boucwen_plant_fitted_ecu"}
+    # the fitted variant really ran its ECU with other damper parameters
+    fitted = res["variants"]["boucwen_plant_fitted_ecu"]["scenario"]["ecu_overrides"]
+    assert fitted["damper.fy.a"] != res["firmware_params"]["damper"]["fy"]["a"]
     # the claim rows are computed from the same numbers as the table
     row = res["claims"][0]
     assert row["passive"] == res["modes"]["passive"]["rms_body_accel"]
