@@ -96,5 +96,10 @@ class Supervisor:
         lib.mrs_sup_tick_f32(self._state, self._out)
         return self._out
 
+    @property
+    def last(self):
+        """The output of the last tick (the struct tick() returned)."""
+        return self._out
+
     def clear_faults(self) -> None:
         lib.mrs_sup_clear_faults_f32(self._state)

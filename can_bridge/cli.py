@@ -1,4 +1,4 @@
-"""python -m can_bridge ecu|plant|sil|monitor|busload|replay
+"""python -m can_bridge ecu|plant|sil|monitor|busload|replay|faults
 
 Exit status: 0 done, 2 bad arguments / DBC / log file, 3 the bus cannot be
 opened, 4 the bus failed while in use (bus-off, ...), 130 interrupted.
@@ -13,9 +13,10 @@ import sys
 
 from can_bridge import busload, contract
 from can_bridge.bus import BusError, open_bus, resolve_config
+from can_bridge.faults import cli as faults_cli
 from can_bridge.logs import LogError, LogSink, read
 
-COMMANDS = ("ecu", "plant", "sil", "monitor", "busload", "replay")
+COMMANDS = ("ecu", "plant", "sil", "monitor", "busload", "replay", "faults")
 
 
 def _bus_args(p):
@@ -71,6 +72,7 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--corners", type=int, default=1)
     p.add_argument("--out", type=pathlib.Path, help="record the commands (.blf, .asc, .log, ...)")
     p.add_argument("--quiet", "-q", action="store_true", help="summary only")
+    faults_cli.add_parser(sub)
     return ap
 
 
@@ -155,6 +157,8 @@ def main(argv=None) -> int:
     a = parser().parse_args(argv)
     sink = None
     try:
+        if a.command == "faults":
+            return faults_cli.run(a)
         if a.command == "busload":
             cmd_busload(a)
             return 0

@@ -52,10 +52,11 @@
  * stuck_ticks), plus the ramp over [Vmin, Vmax]).
  *
  * Fault bits (mrs_sup_out_f32.faults, sent in the status frame's Faults
- * signal): bits 0..3 are the ECU's MRS_FLAG_* of the tick; bits 4..15 are
- * MRS_SUP_FAULT_*, latched from the tick they are detected until the tick
- * recovery completes (recovery_frames clean ticks: back to ACTIVE) or
- * mrs_sup_clear_faults_f32, whichever comes first.
+ * signal): bits 0..3 are the ECU's MRS_FLAG_* of the tick; bits 4..14 are
+ * MRS_SUP_FAULT_*, latched from the tick they are detected until
+ * recovery_frames consecutive clean ticks have passed (the same ticks that
+ * end a DEGRADED or FAILSAFE recovery) or mrs_sup_clear_faults_f32 is
+ * called, whichever comes first.
  *
  * No heap, no mutable globals: all state is in the caller's mrs_sup_f32. */
 #ifndef MRS_SUPERVISOR_H
@@ -125,6 +126,7 @@ typedef struct {
     uint16_t faults;       /* latched MRS_SUP_FAULT_* | this tick's MRS_FLAG_* */
     uint16_t detected;     /* MRS_SUP_FAULT_* seen in this tick */
     bool stepped;          /* the ECU ran on this tick's sample */
+    bool ramping;          /* the voltage was slew-limited this tick (fail-safe or recovery ramp) */
     mrs_ecu_out_f32 ecu;   /* its output (all zero if it did not run) */
 } mrs_sup_out_f32;
 

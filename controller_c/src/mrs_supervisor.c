@@ -316,16 +316,18 @@ void mrs_sup_tick_f32(mrs_sup_f32 *S, mrs_sup_out_f32 *out)
     next_mode(S, acc_ok, acc_ok && (detected == 0u), detected);
 
     float v = S->v_out; /* no new data, no new decision: hold */
+    const bool failsafe = (S->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE);
+    const bool blend = o.stepped && S->ramping && !failsafe;
     if (acc_ok) {
         /* Also in FAILSAFE: good samples warm the filters up for recovery. */
         mrs_ecu_step_f32(&S->ecu, &m, &o.ecu);
         o.stepped = true;
     }
-    if (S->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE) {
+    if (failsafe) {
         v = slew_toward(S->v_out, ep->v_failsafe, S->slew_step);
     } else if (S->mode == (uint8_t)MRS_CAN_MODE_INIT) {
         v = ep->v_failsafe;
-    } else if (o.stepped && S->ramping) {
+    } else if (blend) {
         v = slew_toward(S->v_out, o.ecu.voltage, S->slew_step);
         S->ramping = !(v == o.ecu.voltage);
     } else if (o.stepped) {
@@ -345,6 +347,7 @@ void mrs_sup_tick_f32(mrs_sup_f32 *S, mrs_sup_out_f32 *out)
     S->ecu.v_prev = v;
 
     o.voltage = v;
+    o.ramping = failsafe || blend;
     o.mode = S->mode;
     o.detected = detected;
     o.faults = (uint16_t)((S->latched & MRS_SUP_FAULT_MASK) |

@@ -1,0 +1,208 @@
+"""The faults the harness injects: what a hostile bus does to the plant's
+sensor frames (and, for a dead bus or ECU, to everything) during a window.
+
+Each fault names the reaction the C supervisor must show (mrs_supervisor.h):
+the mode it must reach and the fault bits that count as its detection.
+Frames are edited by DBC signal name (cantools, raw values) and, where the
+fault is a forgery or a sender bug rather than line noise, resealed with a
+correct CRC so that only the supervisor's other checks can catch them.
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, field
+
+import can
+
+from bindings._mrsusp import ffi, lib
+from can_bridge import codec, contract
+
+_DB = contract.load()
+
+ACTIVE, DEGRADED, FAILSAFE = "ACTIVE", "DEGRADED", "FAILSAFE"
+REPLAY_AGE = 50        # ticks: how old the replayed frames are
+COUNTER_JUMP = 5       # extra counter steps per frame while jumping
+
+
+def edit(msg: can.Message, reseal: bool = True, **raw) -> can.Message:
+    """A copy of a contract frame with raw signal values replaced (by DBC
+    name); with reseal, byte 0 is the profile 2 CRC of the new payload."""
+    m = _DB.get_message_by_frame_id(msg.arbitration_id)
+    signals = m.decode(bytes(msg.data), decode_choices=False, scaling=False)
+    signals.update(raw)
+    data = bytearray(m.encode(signals, scaling=False, strict=False, padding=False))
+    if reseal:
+        data[0] = lib.mrs_can_e2e_crc(codec.msg_index(msg.arbitration_id),
+                                      ffi.new("uint8_t[8]", bytes(data)))
+    return can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False, data=bytes(data))
+
+
+def signal(msg: can.Message, name: str) -> int:
+    m = _DB.get_message_by_frame_id(msg.arbitration_id)
+    return m.decode(bytes(msg.data), decode_choices=False, scaling=False)[name]
+
+
+@dataclass
+class Fault:
+    """Base: frames pass unchanged. `start` and `duration` are in ticks."""
+    kind: str
+    start: int
+    duration: int
+    expect: str                    # mode the supervisor must reach
+    bits: tuple                    # any of these fault bits is a detection
+    description: str
+    stroke_sensor: bool = False    # the scenario needs the stroke sensor
+    state: dict = field(default_factory=dict)
+
+    @property
+    def end(self) -> int:
+        return self.start + self.duration
+
+    def active(self, tick: int) -> bool:
+        return self.start <= tick < self.end
+
+    def deliver(self, bus, tick: int, msg: can.Message) -> list:
+        """(delay in ticks, frame) pairs for the ECU, for an active tick."""
+        return [(0, msg)]
+
+    def ecu_off(self, tick: int) -> bool:
+        """The ECU is unpowered at this tick (no receive, no tick, no answer)."""
+        return False
+
+    def blocks_commands(self, tick: int) -> bool:
+        """Frames from the ECU are lost at this tick."""
+        return False
+
+
+class Drop(Fault):
+    def deliver(self, bus, tick, msg):
+        return []
+
+
+class Silence(Drop):
+    """The bus is dead: nothing in either direction."""
+
+    def blocks_commands(self, tick):
+        return self.active(tick)
+
+
+class Delay(Fault):
+    def deliver(self, bus, tick, msg):
+        return [(self.state["ticks"], msg)]
+
+
+class Jitter(Fault):
+    def deliver(self, bus, tick, msg):
+        rng = self.state.setdefault("rng", random.Random(self.state["seed"]))
+        return [(rng.randint(0, self.state["max_ticks"]), msg)]
+
+
+class Duplicate(Fault):
+    def deliver(self, bus, tick, msg):
+        return [(0, msg), (0, msg)]
+
+
+class Replay(Fault):
+    """An old recorded frame is sent again before each live one."""
+
+    def deliver(self, bus, tick, msg):
+        return [(0, bus.history[tick - REPLAY_AGE]), (0, msg)]
+
+
+class CorruptCrc(Fault):
+    def deliver(self, bus, tick, msg):
+        data = bytearray(msg.data)
+        data[3] ^= 0x10  # one flipped payload bit, CRC left as sent
+        return [(0, can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False,
+                                data=bytes(data)))]
+
+
+class CounterStuck(Fault):
+    def deliver(self, bus, tick, msg):
+        stuck = self.state.setdefault("counter", signal(msg, "AliveCounter"))
+        return [(0, edit(msg, AliveCounter=stuck))]
+
+
+class CounterJump(Fault):
+    def deliver(self, bus, tick, msg):
+        k = tick - self.start + 1
+        counter = (signal(msg, "AliveCounter") + COUNTER_JUMP * k) % lib.MRS_CAN_E2E_COUNTER_MOD
+        return [(0, edit(msg, AliveCounter=counter))]
+
+
+class WrongDlc(Fault):
+    def deliver(self, bus, tick, msg):
+        return [(0, can.Message(arbitration_id=msg.arbitration_id, is_extended_id=False,
+                                data=bytes(msg.data)[:lib.MRS_CAN_DLC - 1]))]
+
+
+class WrongId(Fault):
+    def deliver(self, bus, tick, msg):
+        return [(0, can.Message(arbitration_id=msg.arbitration_id, is_extended_id=True,
+                                data=bytes(msg.data)))]
+
+
+class SetSignal(Fault):
+    """A sender that puts a chosen raw value in a signal (CRC correct)."""
+
+    def deliver(self, bus, tick, msg):
+        return [(0, edit(msg, **{self.state["signal"]: self.state["raw"]}))]
+
+
+class StuckSignal(Fault):
+    """A sensor frozen at its value of the first faulty tick (CRC correct)."""
+
+    def deliver(self, bus, tick, msg):
+        name = self.state["signal"]
+        frozen = self.state.setdefault("raw", signal(msg, name))
+        return [(0, edit(msg, **{name: frozen}))]
+
+
+class EcuRestart(Fault):
+    """The ECU loses power at `start` and boots for `duration` ticks."""
+
+    def ecu_off(self, tick):
+        return self.active(tick)
+
+
+def catalogue(start: int, seed: int = 0) -> list[Fault]:
+    """One fault of each kind, all injected at tick `start`."""
+    s = start
+    return [
+        Drop("drop_single", s, 1, DEGRADED, ("MISSED",), "one sensor frame lost"),
+        Drop("drop_burst_5", s, 5, DEGRADED, ("MISSED",), "5 frames lost (below the timeout)"),
+        Drop("drop_burst_1000", s, 1000, FAILSAFE, ("TIMEOUT",), "1000 frames lost"),
+        Delay("delay", s, 200, DEGRADED, ("MISSED",), "every frame 2 ticks late for 200 ticks",
+              state={"ticks": 2}),
+        Jitter("jitter", s, 200, DEGRADED, ("MISSED", "SEQUENCE"),
+               "each frame 0..3 ticks late (reordering) for 200 ticks",
+               state={"max_ticks": 3, "seed": seed}),
+        Duplicate("duplicate", s, 100, DEGRADED, ("REPEATED",), "every frame twice for 100 ticks"),
+        Replay("replay", s, 20, DEGRADED, ("SEQUENCE", "REPEATED"),
+               f"frames from {REPLAY_AGE} ticks earlier replayed before the live ones, 20 ticks"),
+        CorruptCrc("crc", s, 50, FAILSAFE, ("CRC",), "one payload bit flipped in 50 frames"),
+        CounterStuck("counter_stuck", s, 100, FAILSAFE, ("REPEATED",),
+                     "sender's alive counter stuck (CRC correct) for 100 frames"),
+        CounterJump("counter_jump", s, 100, FAILSAFE, ("SEQUENCE",),
+                    f"alive counter jumps by {COUNTER_JUMP + 1} each frame (CRC correct)"),
+        WrongDlc("wrong_dlc", s, 100, FAILSAFE, ("FRAME",), "DLC 7 instead of 8 for 100 frames"),
+        WrongId("wrong_id", s, 100, FAILSAFE, ("FRAME",),
+                "our 11-bit ID sent as a 29-bit extended frame for 100 frames"),
+        SetSignal("out_of_range", s, 100, FAILSAFE, ("ACC_RANGE",),
+                  "BodyAcc at the saturation code +32767 (beyond the sensor range), CRC correct",
+                  state={"signal": "BodyAcc", "raw": lib.MRS_CAN_S16_RAW_MAX}),
+        SetSignal("invalid_code", s, 100, FAILSAFE, ("ACC_RANGE",),
+                  "WheelAcc sends its Invalid code (the sensor died)",
+                  state={"signal": "WheelAcc", "raw": lib.MRS_CAN_S16_INVALID}),
+        Silence("bus_silence", s, 500, FAILSAFE, ("TIMEOUT",), "no frame either way for 500 ticks"),
+        StuckSignal("stuck_sensor", s, 300, FAILSAFE, ("ACC_STUCK",),
+                    "BodyAcc frozen at one raw value for 300 ticks (CRC correct)",
+                    state={"signal": "BodyAcc"}),
+        SetSignal("stroke_lost", s, 300, DEGRADED, ("STROKE_RANGE",),
+                  "stroke sensor sends NotAvailable for 300 ticks", stroke_sensor=True,
+                  state={"signal": "Stroke", "raw": lib.MRS_CAN_S16_INVALID}),
+        # Unpowered, the ECU sends nothing and the corner applies its own
+        # fail-safe; the reaction is the cold start that reports the restart.
+        EcuRestart("ecu_restart", s, 20, ACTIVE, ("RESTARTED",),
+                   "ECU power lost, 20 ticks to boot, then a cold start"),
+    ]

@@ -1,0 +1,62 @@
+"""A python-can bus between the plant node and the ECU core, with a fault on
+the wire and the control clock in its hands.
+
+The plant node (unchanged, lockstep pacing) sends one sensor frame per tick
+and reads the command; it does not know the bus is special. Each send is one
+control period: the frame goes through the fault (dropped, delayed,
+duplicated, edited...), the frames due at this tick reach the ECU core
+(EcuCore.receive, the C supervisor's rx), the core ticks once (time-
+triggered, as on the board: a tick without a frame is a missed cycle), and
+its answers wait for the plant's recv. Time is virtual: nothing sleeps, so
+a run is deterministic and 1000 lost frames cost no wall time.
+"""
+from __future__ import annotations
+
+from collections import defaultdict, deque
+
+import can
+
+
+class FaultBus(can.BusABC):
+    def __init__(self, make_core, fault, **kwargs):
+        super().__init__(channel="faults", **kwargs)
+        self.channel_info = f"fault proxy ({fault.kind})"
+        self._make_core = make_core
+        self.core = make_core()
+        self.fault = fault
+        self.tick = 0
+        self.history: list = []        # the plant's frames, by tick
+        self.trace: list = []          # per tick: the corner's supervisor output, None when off
+        self._due = defaultdict(list)  # tick -> frames reaching the ECU then
+        self._replies: deque = deque()
+
+    def send(self, msg: can.Message, timeout=None) -> None:
+        t, f = self.tick, self.fault
+        self.history.append(msg)
+        for delay, m in (f.deliver(self, t, msg) if f.active(t) else [(0, msg)]):
+            self._due[t + delay].append(m)
+        arriving = self._due.pop(t, [])
+        if f.ecu_off(t):
+            self.core = None            # unpowered: frames on the bus go unheard
+            self.trace.append(None)
+        else:
+            if self.core is None:
+                self.core = self._make_core()  # power is back: a cold start
+            for m in arriving:
+                self.core.receive(m)
+            replies = [r for c in self.core.corners for r in self.core.tick(c)]
+            self.trace.append(_snapshot(self.core.ecus[0].last))
+            if not f.blocks_commands(t):
+                self._replies.extend(replies)
+        self.tick += 1
+
+    def recv(self, timeout=None):
+        """The next ECU frame, or None at once (virtual time never waits)."""
+        return self._replies.popleft() if self._replies else None
+
+    def _recv_internal(self, timeout):
+        return self.recv(), False
+
+
+def _snapshot(o) -> tuple:
+    return (o.mode, o.voltage, o.faults, o.detected, o.ramping)

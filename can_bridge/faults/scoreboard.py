@@ -1,0 +1,145 @@
+"""Run each fault of the catalogue against the plant and ECU nodes and score
+the supervisor's reaction: one row per fault kind.
+
+Row fields:
+  injected_at      first faulty tick
+  detected_at      first tick from there whose detected bits include one of
+                   the fault's bits (None: never)
+  reaction_ticks   ticks from injection until the expected mode is reached
+                   (FAILSAFE: and the voltage is v_failsafe; a restart:
+                   ACTIVE again after the boot)
+  bound_ticks      what the firmware promises for that reaction
+  voltage_within_limits / out_of_limit_ticks
+                   every ECU output and every voltage the plant applied is
+                   finite and in [Vmin, Vmax]
+  max_ramp_step_v  largest change of the ECU's voltage on a ramping tick
+                   (at most slew_step_v)
+  recovered / recovery_tick / ticks_to_recover
+                   first tick after the fault's end in mode ACTIVE with no
+                   latched fault bit
+  handled          all of the above as specified
+"""
+from __future__ import annotations
+
+import math
+
+from bindings._mrsusp import lib
+from bindings.supervisor import FAULT_BITS, MODES, Supervisor, fault_names
+from can_bridge.ecu_node import EcuCore
+from can_bridge.faults import kinds
+from can_bridge.faults.proxy import FaultBus
+from can_bridge.plant_node import PlantNode
+
+INJECT_AT = 300     # ticks of clean running first (past the RESTARTED latch)
+TAIL = 400          # ticks after the fault for the recovery
+RAMP_TOL = 1e-6     # V: float32 rounding of v + step
+MODE_OF = {name: code for code, name in MODES.items()}
+
+
+def run_fault(fault: kinds.Fault, seed: int = 0) -> dict:
+    from sim.closed_loop import PlantSide
+    from can_bridge.sil import scenario_for
+    ticks = fault.end + TAIL
+    scenario = scenario_for(max(ticks * lib.MRS_ECU_DEFAULT_DT, 1.1), seed, fault.stroke_sensor)
+    overrides = scenario.ecu_overrides()
+    plant = PlantSide(scenario)
+    bus = FaultBus(lambda: EcuCore(1, overrides), fault)
+    try:
+        PlantNode(plant).run(bus, {"interface": "faults"})
+    finally:
+        bus.shutdown()
+    return score(fault, bus.trace, plant.voltage, Supervisor(0, overrides))
+
+
+def score(fault: kinds.Fault, trace: list, applied, sup: Supervisor) -> dict:
+    """The row of one run: trace from FaultBus, applied = plant voltages."""
+    lo, hi = sup.vmin, sup.vmax
+    ok = lambda v: math.isfinite(v) and lo <= v <= hi  # noqa: E731
+    bits = sum(FAULT_BITS[b] for b in fault.bits)
+    expect = MODE_OF[fault.expect]
+    on = [(k, s) for k, s in enumerate(trace) if s is not None]
+    out_of_limits = sum(not ok(s[1]) for _, s in on) + sum(not ok(float(v)) for v in applied)
+
+    # Latched bits count too: a restart is reported by the latch init sets.
+    detected_at = next((k for k, s in on if k >= fault.start and (s[2] | s[3]) & bits), None)
+    seen = 0
+    for k, s in on:
+        if k >= fault.start:
+            seen |= s[2] | s[3]
+    reached = next((k for k, s in on if k >= fault.start and s[0] == expect
+                    and (expect != lib.MRS_CAN_MODE_FAILSAFE or s[1] == sup.v_failsafe)), None)
+    if fault.expect == kinds.FAILSAFE:
+        bound = sup.failsafe_bound_ticks
+    elif fault.expect == kinds.ACTIVE:
+        bound = fault.duration      # a restart: the boot itself
+    else:
+        bound = sup.params.timeout_ticks - 1
+    steps = [abs(on[i][1][1] - on[i - 1][1][1]) for i in range(1, len(on))
+             if on[i][1][4] and on[i][0] == on[i - 1][0] + 1]
+    max_step = max(steps, default=0.0)
+    recovery = next((k for k, s in on if k >= fault.end and s[0] == lib.MRS_CAN_MODE_ACTIVE
+                     and not s[2] & lib.MRS_SUP_FAULT_MASK), None)
+    reaction = None if reached is None else reached - fault.start
+    row = {
+        "kind": fault.kind,
+        "description": fault.description,
+        "injected_at": fault.start,
+        "duration_ticks": fault.duration,
+        "voltage_at_injection": trace[fault.start - 1][1] if trace[fault.start - 1] else None,
+        "expected_mode": fault.expect,
+        "detected_at": detected_at,
+        "detected_bits": fault_names(seen & lib.MRS_SUP_FAULT_MASK),
+        "reaction_ticks": reaction,
+        "bound_ticks": bound,
+        "within_bound": reaction is not None and reaction <= bound,
+        "voltage_within_limits": out_of_limits == 0,
+        "out_of_limit_ticks": out_of_limits,
+        "max_ramp_step_v": max_step,
+        "slew_step_v": sup.slew_step,
+        "recovered": recovery is not None,
+        "recovery_tick": recovery,
+        "ticks_to_recover": None if recovery is None else recovery - fault.end,
+    }
+    row["handled"] = (detected_at is not None and row["within_bound"] and out_of_limits == 0
+                      and max_step <= sup.slew_step + RAMP_TOL and row["recovered"])
+    return row
+
+
+def run(kinds_wanted=None, seed: int = 0) -> dict:
+    faults = kinds.catalogue(INJECT_AT, seed)
+    known = [f.kind for f in faults]
+    wanted = known if not kinds_wanted else list(kinds_wanted)
+    unknown = sorted(set(wanted) - set(known))
+    if unknown:
+        raise ValueError(f"unknown fault kind(s) {', '.join(unknown)}; known: {', '.join(known)}")
+    rows = [run_fault(f, seed) for f in faults if f.kind in wanted]
+    sup = Supervisor(0)
+    p = sup.params
+    return {
+        "parameters": {"dt": p.ecu.dt, "timeout_ticks": p.timeout_ticks,
+                       "recovery_frames": p.recovery_frames, "stuck_ticks": p.stuck_ticks,
+                       "stuck_motion": p.stuck_motion, "slew_v_per_s": p.slew,
+                       "v_failsafe": sup.v_failsafe, "vmin": sup.vmin, "vmax": sup.vmax,
+                       "failsafe_bound_ticks": sup.failsafe_bound_ticks},
+        "seed": seed,
+        "rows": rows,
+        "all_handled": all(r["handled"] for r in rows),
+    }
+
+
+def format_table(board: dict) -> str:
+    head = (f"{'kind':<16} {'expect':<9} {'inj':>4} {'det':>5} {'react':>5} {'bound':>5} "
+            f"{'in-lim':>6} {'recov':>6} {'ok':>3}  bits")
+    lines = [head, "-" * len(head)]
+    for r in board["rows"]:
+        lines.append(f"{r['kind']:<16} {r['expected_mode']:<9} {r['injected_at']:>4} "
+                     f"{_s(r['detected_at']):>5} {_s(r['reaction_ticks']):>5} {r['bound_ticks']:>5} "
+                     f"{'yes' if r['voltage_within_limits'] else 'NO':>6} "
+                     f"{_s(r['recovery_tick']):>6} {'yes' if r['handled'] else 'NO':>3}  "
+                     f"{','.join(r['detected_bits'])}")
+    lines.append(f"all handled: {'yes' if board['all_handled'] else 'NO'}")
+    return "\n".join(lines)
+
+
+def _s(x) -> str:
+    return "-" if x is None else str(x)
