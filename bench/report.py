@@ -1,0 +1,78 @@
+"""The markdown table of a bench.json (build/bench.md)."""
+from __future__ import annotations
+
+# (section, key, figure, unit); a row of a failed section shows "failed".
+ROWS = (
+    ("fw_cost", "fw_m4_instructions_per_tick", "Firmware tick, Cortex-M4F (qemu)", "instructions"),
+    ("fw_cost", "fw_host_instructions_per_tick", "Firmware tick, x86-64 host (callgrind)", "instructions"),
+    ("fw_cost", "fw_flash_bytes", "Firmware flash (library + libm/libc it pulls in)", "bytes"),
+    ("fw_cost", "fw_ram_bytes", "Firmware RAM (data + bss + one ECU instance)", "bytes"),
+    ("fw_cost", "fw_stack_bytes_max", "Firmware worst stack path (static)", "bytes"),
+    ("fw_cost", "m4_host_max_abs_diff", "M4 vs host voltage, max difference", "V"),
+    ("damper", "algebraic_vs_boucwen_speedup", "Algebraic vs Bouc-Wen damper, C, equal accuracy", "x"),
+    ("damper", "algebraic_vs_boucwen_speedup_python", "Algebraic vs Bouc-Wen damper, Python loop", "x"),
+    ("damper", "algebraic_c_us_per_sim_s", "Algebraic damper, C, per simulated second", "us"),
+    ("damper", "boucwen_c_us_per_sim_s", "Bouc-Wen damper (RK4), C, per simulated second", "us"),
+    ("closed_loop", "sim_c_steps_per_s", "Closed loop, C fast path (run_fast)", "steps/s"),
+    ("closed_loop", "sim_cffi_steps_per_s", "Closed loop, Python plant + cffi firmware (closed_loop.run)", "steps/s"),
+    ("closed_loop", "sim_python_steps_per_s", "Closed loop, plain Python baseline", "steps/s"),
+    ("closed_loop", "sim_solve_ivp_steps_per_s", "Closed loop, solve_ivp per tick", "steps/s"),
+    ("closed_loop", "sim_c_vs_cffi_speedup", "C fast path vs cffi loop", "x"),
+    ("closed_loop", "sim_c_vs_numpy_speedup", "C fast path vs plain Python baseline", "x"),
+    ("closed_loop", "sim_c_vs_solve_ivp_speedup", "C fast path vs solve_ivp", "x"),
+    ("closed_loop", "sim_c_algebraic_vs_boucwen_plant_speedup", "C closed loop, algebraic vs Bouc-Wen plant", "x"),
+    ("sil_lockstep", "sil_lockstep_steps_per_s", "SIL lockstep over virtual CAN", "steps/s"),
+    ("sil_realtime", "sil_rt_latency_p50_us", "SIL realtime 1 kHz latency p50", "us"),
+    ("sil_realtime", "sil_rt_latency_p99_us", "SIL realtime 1 kHz latency p99", "us"),
+    ("sil_realtime", "sil_rt_latency_max_us", "SIL realtime 1 kHz latency max", "us"),
+    ("sil_realtime", "sil_rt_deadline_misses", "SIL realtime deadline misses", "ticks"),
+)
+
+
+def fmt(value) -> str:
+    if isinstance(value, bool) or value is None:
+        return str(value)
+    if isinstance(value, int):
+        return f"{value:,}"
+    if isinstance(value, float):
+        if value == 0.0:
+            return "0"
+        if abs(value) >= 1000:
+            return f"{value:,.0f}"
+        return f"{value:.3g}"
+    return str(value)
+
+
+def markdown(res: dict) -> str:
+    failed = res.get("failed_sections", {})
+    lines = [
+        f"Machine: {res.get('machine_cpu')}, {res.get('machine_cores')} cores "
+        f"({res.get('machine_cores_usable')} usable), Python {res.get('machine_python')}, "
+        f"{res.get('machine_os')}; {res.get('date')}, commit {res.get('git_commit')}; "
+        f"load average {fmt(res.get('load_average_start'))} at start, "
+        f"{fmt(res.get('load_average_end'))} at end.",
+        "",
+        "| Figure | Value | Unit |",
+        "|---|---:|---|",
+    ]
+    for section, key, label, unit in ROWS:
+        value = fmt(res[key]) if key in res else ("failed" if section in failed else "not run")
+        lines.append(f"| {label} | {value} | {unit} |")
+    if "boucwen_rk4_step_s" in res:
+        lines += ["", f"Damper test: {res['damper_test']}; Bouc-Wen RK4 at h = "
+                  f"{res['boucwen_rk4_step_s'] * 1e6:g} us, worst force error "
+                  f"{res['boucwen_rk4_error_vs_peak']:.2%} of peak (target < "
+                  f"{res['damper_accuracy_target']:.0%}); algebraic model once per "
+                  f"{res['algebraic_sample_s'] * 1e3:g} ms sample."]
+    if "sim_scenario" in res:
+        lines += ["", f"Closed loop: {res['sim_scenario']}; solve_ivp: "
+                  f"{res['sim_solve_ivp_settings']}; RMS body acceleration of all tiers within "
+                  f"{res['sim_rms_body_accel_max_rel_diff']:.1e} of the C run's."]
+    if "sil_rt_steps" in res:
+        lines += ["", f"SIL realtime: {res['sil_rt_steps']:,} ticks at 1 kHz, "
+                  f"{res['sil_rt_frames_lost']} frames lost; lockstep: "
+                  f"{res.get('sil_lockstep_steps', 0):,} steps, voltages equal to the in-process "
+                  f"loop's within {fmt(res.get('sil_lockstep_max_abs_voltage_diff_vs_inprocess'))} V."]
+    for section, message in failed.items():
+        lines += ["", f"FAILED {section}: {message}"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,118 @@
+"""make bench: what the firmware costs on its target and how the tools scale,
+measured in one run and written with the machine to bench.json and a
+markdown table.
+
+Sections (each one's failure is reported and fails the run; the others
+still run and are written):
+  fw_cost       merged from `make fw-cost` (build/bench/fw_cost.json)
+  damper        algebraic vs Bouc-Wen damper at equal accuracy (bench/damper.py)
+  closed_loop   closed-loop steps/s in four tiers (bench/closed_loop.py)
+  sil_lockstep  SIL steps/s over virtual CAN (bench/sil.py)
+  sil_realtime  SIL at 1 kHz by the wall clock, latency and deadline misses
+
+    python -m bench.run --fw-cost build/bench/fw_cost.json \
+        --damper-driver build/bench/damper_driver --out build/bench.json \
+        --md build/bench.md [--quick] [--only SECTION ...]
+
+--quick: short runs for a smoke test (2 s scenario, 2 s SIL, fewer repeats);
+its figures are not the benchmark's.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import sys
+import time
+from dataclasses import replace
+
+from bench import machine, report
+
+FW_KEYS = ("fw_host_instructions_per_tick", "fw_m4_instructions_per_tick", "fw_flash_bytes",
+           "fw_ram_bytes", "fw_stack_bytes_max", "m4_host_max_abs_diff")
+
+
+def fw_cost(args) -> dict:
+    if not args.fw_cost.is_file():
+        raise RuntimeError(f"{args.fw_cost} not found: `make fw-cost` writes it")
+    data = json.loads(args.fw_cost.read_text())
+    missing = [k for k in FW_KEYS if k not in data]
+    if missing:
+        raise RuntimeError(f"{args.fw_cost} lacks {', '.join(missing)}: rerun `make fw-cost`")
+    return data
+
+
+def damper(args) -> dict:
+    from bench import damper as section
+    if not args.damper_driver.is_file():
+        raise RuntimeError(f"{args.damper_driver} not found: `make bench` builds it")
+    reps = (3, 1) if args.quick else (20, 3)
+    return section.measure(args.damper_driver, *reps)
+
+
+def closed_loop(args) -> dict:
+    from bench import closed_loop as section
+    if args.quick:
+        scenario = replace(section.SCENARIO, road=replace(section.SCENARIO.road, duration=2.0))
+        return section.measure(scenario, {"c": 4, "cffi": 1, "python": 1, "solve_ivp": 1})
+    return section.measure()
+
+
+def sil_lockstep(args) -> dict:
+    from bench import sil
+    return sil.lockstep(2.0 if args.quick else 10.0)
+
+
+def sil_realtime(args) -> dict:
+    from bench import sil
+    return sil.realtime(2.0 if args.quick else 60.0)
+
+
+SECTIONS = {"fw_cost": fw_cost, "damper": damper, "closed_loop": closed_loop,
+            "sil_lockstep": sil_lockstep, "sil_realtime": sil_realtime}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fw-cost", type=pathlib.Path, default=pathlib.Path("build/bench/fw_cost.json"))
+    ap.add_argument("--damper-driver", type=pathlib.Path,
+                    default=pathlib.Path("build/bench/damper_driver"))
+    ap.add_argument("--out", type=pathlib.Path, default=pathlib.Path("build/bench.json"))
+    ap.add_argument("--md", type=pathlib.Path, default=pathlib.Path("build/bench.md"))
+    ap.add_argument("--quick", action="store_true", help="short smoke-test runs")
+    ap.add_argument("--only", nargs="+", choices=tuple(SECTIONS), help="run only these sections")
+    args = ap.parse_args(argv)
+
+    res = machine.describe()
+    res["quick"] = args.quick
+    res["load_average_start"] = machine.load_average()
+    failed = {}
+    for name in args.only or SECTIONS:
+        t0 = time.perf_counter()
+        print(f"bench: {name} ...", flush=True)
+        try:
+            res.update(SECTIONS[name](args))
+        except Exception as exc:  # any section's failure is reported, the rest still run
+            failed[name] = f"{type(exc).__name__}: {exc}"
+            print(f"bench: {name} FAILED: {failed[name]}", file=sys.stderr, flush=True)
+            continue
+        print(f"bench: {name} done in {time.perf_counter() - t0:.1f} s", flush=True)
+    res["load_average_end"] = machine.load_average()
+    res["failed_sections"] = failed
+
+    for path in (args.out, args.md):
+        path.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(res, indent=2, sort_keys=True) + "\n")
+    table = report.markdown(res)
+    args.md.write_text(table)
+    print(table)
+    print(f"wrote {args.out} and {args.md}")
+    if failed:
+        print(f"error: bench sections failed: {', '.join(failed)} (see above; the other "
+              f"figures are in {args.out})", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
