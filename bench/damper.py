@@ -11,8 +11,9 @@ force of its exact solution.
              STEPS whose error against the implicit reference
              (sim.boucwen.step_error, LSODA at rtol 1e-8) stays below
              ACCURACY, measured in this run.
-Both models are timed in two tiers, best of REPS runs over precomputed
-stroke samples:
+Both models are timed in two tiers, best of `reps` runs over precomputed
+stroke samples (the C tier also counted in instructions by callgrind, which
+a busy machine does not disturb):
   C       the firmware's mrs_damper_force_f32 once per sample, against the
           fast path's fs_damper_force in an RK4 loop (bench/damper_driver.c);
   Python  a Python loop of scalar calls, as the Python plant makes them: the
@@ -22,6 +23,8 @@ from __future__ import annotations
 
 import math
 import pathlib
+import re
+import shutil
 import subprocess
 import tempfile
 import time
@@ -77,20 +80,38 @@ def _bw_param_values() -> np.ndarray:
 
 
 def _c_run(driver: pathlib.Path, model: str, h: float, stdin: np.ndarray, n: int, v: float,
-           reps: int) -> tuple[float, np.ndarray]:
-    """(best seconds per run, forces) of one driver run."""
+           reps: int, callgrind: bool = False) -> tuple[float, np.ndarray]:
+    """(best seconds per run, forces) of one driver run; under callgrind,
+    (instructions executed by the whole process, forces)."""
     with tempfile.TemporaryDirectory() as tmp:
-        out = pathlib.Path(tmp) / "f.f64"
-        proc = subprocess.run([str(driver), model, repr(h), str(n), repr(v), str(reps), str(out)],
-                              input=np.ascontiguousarray(stdin, dtype="<f8").tobytes(),
+        out, cg = pathlib.Path(tmp) / "f.f64", pathlib.Path(tmp) / "cg.out"
+        cmd = [str(driver), model, repr(h), str(n), repr(v), str(reps), str(out)]
+        if callgrind:
+            cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={cg}"] + cmd
+        proc = subprocess.run(cmd, input=np.ascontiguousarray(stdin, dtype="<f8").tobytes(),
                               capture_output=True, timeout=300)
         if proc.returncode != 0:
-            raise RuntimeError(f"{driver} {model} failed: {proc.stderr.decode().strip()}")
+            raise RuntimeError(f"{driver} {model} failed: {proc.stderr.decode()[-1000:].strip()}")
         forces = np.fromfile(out, dtype="<f8")
+        total = re.search(r"^totals:\s+(\d+)", cg.read_text(), re.M) if callgrind else None
     words = proc.stdout.decode().split()
     if len(words) != 2 or words[0] != "best_ns" or forces.size != n:
         raise RuntimeError(f"{driver} {model}: unexpected output {proc.stdout!r}")
+    if callgrind:
+        if total is None:
+            raise RuntimeError(f"no instruction total from callgrind for {driver} {model}")
+        return float(total.group(1)), forces
     return float(words[1]) * 1e-9, forces
+
+
+def _c_instructions(driver, model, h, stdin, n, v) -> float:
+    """Instructions of one timed run: 2 runs minus 1 run under callgrind, so
+    start-up, reading the stroke and the loader cancel."""
+    if shutil.which("valgrind") is None:
+        raise RuntimeError("valgrind not found: apt-get install valgrind")
+    one, _ = _c_run(driver, model, h, stdin, n, v, 1, callgrind=True)
+    two, _ = _c_run(driver, model, h, stdin, n, v, 2, callgrind=True)
+    return two - one
 
 
 def _py_algebraic(samples: list, v: float) -> list:
@@ -132,7 +153,7 @@ def measure(driver: pathlib.Path, reps_c: int = 20, reps_py: int = 3) -> dict:
     n_alg, n_bw = alg.shape[0], grid.shape[0] // 2
     _, ref = rk4_response(stroke, T_END, h, VOLTAGES)  # numpy RK4: the C and Python loops' check
     bw_stdin = np.concatenate([_bw_param_values(), grid.ravel()])
-    cost = {"c_alg": 0.0, "c_bw": 0.0, "py_alg": 0.0, "py_bw": 0.0}
+    cost = {"c_alg": 0.0, "c_bw": 0.0, "py_alg": 0.0, "py_bw": 0.0, "ci_alg": 0.0, "ci_bw": 0.0}
     same = 0.0  # max |loop force - numpy RK4 force| / peak over both tiers
     alg_list, grid_list = alg.tolist(), grid.tolist()
     for j, v in enumerate(VOLTAGES):
@@ -142,6 +163,8 @@ def measure(driver: pathlib.Path, reps_c: int = 20, reps_py: int = 3) -> dict:
         t, f = _c_run(driver, "boucwen", h, bw_stdin, n_bw, v, reps_c)
         cost["c_bw"] += t
         same = max(same, np.abs(f - ref[:n_bw, j]).max() / peak)
+        cost["ci_alg"] += _c_instructions(driver, "algebraic", SAMPLE_DT, alg, n_alg, v)
+        cost["ci_bw"] += _c_instructions(driver, "boucwen", h, bw_stdin, n_bw, v)
         t, _ = _best_of(lambda: _py_algebraic(alg_list, v), reps_py)
         cost["py_alg"] += t
         t, f = _best_of(lambda: _py_boucwen(grid_list, h, v), reps_py)
@@ -150,7 +173,7 @@ def measure(driver: pathlib.Path, reps_c: int = 20, reps_py: int = 3) -> dict:
     if same > 1e-9:
         raise RuntimeError(f"the timed Bouc-Wen loops differ from sim.boucwen.rk4_response by "
                            f"{same:.1e} of the peak force: not the same computation")
-    per_s = {k: v / (len(VOLTAGES) * T_END) for k, v in cost.items()}  # s per simulated s
+    per_s = {k: v / (len(VOLTAGES) * T_END) for k, v in cost.items()}  # per simulated s
     return {
         "damper_test": "15 mm at 2 Hz from rest, 2 cycles, 1 V and 7 V",
         "damper_accuracy_target": ACCURACY,
@@ -161,6 +184,9 @@ def measure(driver: pathlib.Path, reps_c: int = 20, reps_py: int = 3) -> dict:
         "boucwen_c_us_per_sim_s": per_s["c_bw"] * 1e6,
         "algebraic_py_us_per_sim_s": per_s["py_alg"] * 1e6,
         "boucwen_py_us_per_sim_s": per_s["py_bw"] * 1e6,
+        "algebraic_c_instructions_per_sim_s": per_s["ci_alg"],
+        "boucwen_c_instructions_per_sim_s": per_s["ci_bw"],
         "algebraic_vs_boucwen_speedup": per_s["c_bw"] / per_s["c_alg"],
+        "algebraic_vs_boucwen_instructions_ratio": per_s["ci_bw"] / per_s["ci_alg"],
         "algebraic_vs_boucwen_speedup_python": per_s["py_bw"] / per_s["py_alg"],
     }

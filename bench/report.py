@@ -10,6 +10,7 @@ ROWS = (
     ("fw_cost", "fw_stack_bytes_max", "Firmware worst stack path (static)", "bytes"),
     ("fw_cost", "m4_host_max_abs_diff", "M4 vs host voltage, max difference", "V"),
     ("damper", "algebraic_vs_boucwen_speedup", "Algebraic vs Bouc-Wen damper, C, equal accuracy", "x"),
+    ("damper", "algebraic_vs_boucwen_instructions_ratio", "Same, C, in instructions (callgrind)", "x"),
     ("damper", "algebraic_vs_boucwen_speedup_python", "Algebraic vs Bouc-Wen damper, Python loop", "x"),
     ("damper", "algebraic_c_us_per_sim_s", "Algebraic damper, C, per simulated second", "us"),
     ("damper", "boucwen_c_us_per_sim_s", "Bouc-Wen damper (RK4), C, per simulated second", "us"),
