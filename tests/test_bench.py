@@ -1,0 +1,56 @@
+"""Smoke tests of make bench: the baselines are the same closed loop, a failed
+section is reported (and fails the run) without a traceback, and quick
+sections write their figures. Timings are not checked: they are figures."""
+import json
+import subprocess
+import sys
+from dataclasses import replace
+
+import pytest
+
+from bench import baseline_loop, closed_loop, ivp_loop
+from sim.fastsim import run_fast
+from sim.metrics import ride_metrics
+
+SHORT = replace(closed_loop.SCENARIO, road=replace(closed_loop.SCENARIO.road, duration=2.0))
+
+
+@pytest.mark.parametrize("loop", [baseline_loop, ivp_loop], ids=["python", "solve_ivp"])
+def test_baselines_are_the_same_closed_loop(loop):
+    ref = run_fast(SHORT, "semi-active")
+    got = ride_metrics(loop.run(SHORT), SHORT.dt, SHORT.discard)
+    for key in ("rms_body_accel", "rms_susp_defl", "rms_tyre_load"):
+        assert got[key] == pytest.approx(ref.metrics[key], rel=1e-4), key
+
+
+def test_baseline_refuses_what_it_does_not_model():
+    with pytest.raises(ValueError, match="noise-free"):
+        baseline_loop.run(replace(SHORT, stroke_sensor=True))
+
+
+def _bench(tmp_path, *args):
+    out, md = tmp_path / "bench.json", tmp_path / "bench.md"
+    proc = subprocess.run([sys.executable, "-m", "bench.run", "--quick", "--out", str(out),
+                           "--md", str(md), *args], capture_output=True, text=True, timeout=300)
+    return proc, json.loads(out.read_text()), md.read_text()
+
+
+def test_failed_section_is_reported_and_fails_the_run(tmp_path):
+    proc, res, md = _bench(tmp_path, "--only", "fw_cost", "--fw-cost", str(tmp_path / "none.json"))
+    assert proc.returncode == 1
+    assert "Traceback" not in proc.stderr
+    assert "fw_cost" in proc.stderr and "make fw-cost" in proc.stderr
+    assert "make fw-cost" in res["failed_sections"]["fw_cost"]
+    assert "| failed |" in md and "FAILED fw_cost" in md
+    assert res["machine_cpu"] and res["machine_python"] and res["date"]
+
+
+def test_quick_sections_write_their_figures(tmp_path):
+    proc, res, md = _bench(tmp_path, "--only", "closed_loop", "sil_lockstep")
+    assert proc.returncode == 0, proc.stderr
+    assert res["failed_sections"] == {}
+    for key in ("sim_c_steps_per_s", "sim_c_vs_numpy_speedup", "sim_c_vs_solve_ivp_speedup",
+                "sil_lockstep_steps_per_s"):
+        assert res[key] > 0, key
+    assert res["sil_lockstep_max_abs_voltage_diff_vs_inprocess"] == 0.0
+    assert "not run" in md  # the sections left out are marked, not dropped
