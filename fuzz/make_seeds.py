@@ -1,0 +1,87 @@
+"""Seed inputs for the fuzz targets, built with the codec (bindings) so they
+start from frames the contract really carries:
+
+  codec       one valid frame of every message, sealed, and its invalid codes
+  supervisor  a clean run, a run with a drop burst and a CRC error, a stuck
+              body sensor, a restart
+
+    python -m fuzz.make_seeds OUTDIR      (writes OUTDIR/codec, OUTDIR/supervisor)
+"""
+import pathlib
+import sys
+
+from bindings._mrsusp import lib
+from can_bridge import codec
+
+# Op codes of fuzz_supervisor.c (enum order there).
+OP_TICK, OP_RAW, OP_SEALED, OP_FLOATS, OP_CLEAR, OP_RESTART, OP_ECU = range(7)
+DLC_8 = 0  # fuzz_frame: any dlc byte below 0xF0 means 8
+
+
+def frame_bytes(msg) -> bytes:
+    """fuzz_frame layout: id selector, dlc, 8 data bytes."""
+    i = msg.arbitration_id
+    if i == lib.MRS_CAN_ID_COMMAND:
+        sel = 0
+    elif lib.MRS_CAN_ID_SENSOR_BASE <= i < lib.MRS_CAN_ID_SENSOR_BASE + 4:
+        sel = 1 | ((i - lib.MRS_CAN_ID_SENSOR_BASE) << 2)
+    else:
+        sel = 2 | ((i - lib.MRS_CAN_ID_STATUS_BASE) << 2)
+    return bytes([sel, DLC_8]) + bytes(msg.data)
+
+
+def codec_seeds():
+    tx = codec.Sender()
+    frames = [tx.protect(codec.pack_sensor(c, 1.5 * c - 2, -30.0 + c, 0.01 * c)) for c in range(4)]
+    frames.append(tx.protect(codec.pack_sensor(0, float("nan"), float("inf"), None)))
+    frames.append(tx.protect(codec.pack_command([0.5, 1.0, float("nan"), 2.0], lib.MRS_CAN_MODE_DEGRADED)))
+    frames += [tx.protect(codec.pack_status(c, lib.MRS_CAN_MODE_FAILSAFE, 0x0421, 100.0, -50.0))
+               for c in range(4)]
+    yield "all_messages", bytes([3]) + b"".join(frame_bytes(f) for f in frames)
+
+
+def sealed(payload6: bytes, step: int = 1) -> bytes:
+    return bytes([OP_SEALED, step]) + payload6
+
+
+def s16(v: int) -> bytes:
+    return (v & 0xFFFF).to_bytes(2, "little")
+
+
+def sample(k: int, body_stuck: bool = False) -> bytes:
+    body = 100 if body_stuck else (k * 37) % 2000 - 1000
+    wheel = (k * 53) % 600 - 300
+    return s16(body) + s16(wheel) + s16(-32768)
+
+
+def header(use_stroke=0) -> bytes:
+    # mode, corner, max_delta-1, timeout-1, recovery-1, stuck-2, motion, ramp
+    return bytes([use_stroke, 0, 2, 9, 49, 48, 10, 40])
+
+
+def supervisor_seeds():
+    clean = b"".join(sealed(sample(k)) + bytes([OP_TICK]) for k in range(200))
+    yield "clean", header() + clean
+    burst = b"".join(bytes([OP_TICK]) for _ in range(30))
+    crc = bytes([OP_RAW, 1, DLC_8]) + bytes(8) + bytes([OP_TICK])
+    yield "drop_crc", header() + clean[:600] + burst + crc + clean
+    stuck = b"".join(sealed(sample(k, True)) + bytes([OP_TICK]) for k in range(120))
+    yield "stuck", header() + clean[:300] + stuck + clean
+    yield "restart", header(1) + clean[:300] + bytes([OP_RESTART, OP_CLEAR]) + clean[:300]
+
+
+def main(argv) -> int:
+    if len(argv) != 2:
+        print(__doc__.strip().splitlines()[-1].strip(), file=sys.stderr)
+        return 2
+    out = pathlib.Path(argv[1])
+    for target, seeds in (("codec", codec_seeds()), ("supervisor", supervisor_seeds())):
+        d = out / target
+        d.mkdir(parents=True, exist_ok=True)
+        for name, data in seeds:
+            (d / name).write_bytes(data)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,173 @@
+/* Scenario tests of the fail-safe supervisor in C, for the sanitizer build
+ * (make test-sanitize: ASan + UBSan, any report aborts). The Python tests
+ * check the same behaviour in more depth through cffi; this driver makes
+ * sure the paths they take are also free of memory errors and UB.
+ * Exit status 0 when every check holds; each failure prints its line. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "mrsusp.h"
+
+static int failures;
+#define CHECK(c) do { if (!(c)) { printf("FAIL %s:%d: %s\n", __FILE__, __LINE__, #c); ++failures; } } while (0)
+
+typedef struct {
+    mrs_sup_f32 S;
+    mrs_can_e2e_tx tx;
+    mrs_sup_out_f32 o;
+    int k;
+} rig;
+
+/* Body and wheel accelerations of tick k: two sines the law reacts to. */
+static mrs_meas_f32 meas(int k)
+{
+    const float t = (float)k * 0.001f;
+    mrs_meas_f32 m = {9.81f + 3.0f * sinf(9.0f * t), 9.81f + 20.0f * sinf(70.0f * t), 0.0f, false};
+    return m;
+}
+
+static void send(rig *r, const mrs_meas_f32 *m)
+{
+    mrs_can_frame f;
+    CHECK(mrs_can_sensor_pack_f32(r->S.p.corner, m, &f));
+    CHECK(mrs_can_e2e_protect(&r->tx, &f));
+    (void)mrs_sup_rx_f32(&r->S, &f, NULL);
+}
+
+static void tick(rig *r, bool with_frame)
+{
+    if (with_frame) {
+        const mrs_meas_f32 m = meas(r->k);
+        send(r, &m);
+    }
+    mrs_sup_tick_f32(&r->S, &r->o);
+    CHECK(isfinite(r->o.voltage));
+    CHECK(r->o.voltage >= r->S.p.ecu.vlaw.vmin && r->o.voltage <= r->S.p.ecu.vlaw.vmax);
+    ++r->k;
+}
+
+static void setup(rig *r)
+{
+    mrs_sup_params_f32 p;
+    memset(r, 0, sizeof *r);
+    mrs_sup_params_default_f32(&p);
+    CHECK(mrs_sup_init_f32(&r->S, &p) == MRS_OK);
+}
+
+/* Clean frames: the supervisor's voltage is the bare ECU's, bit for bit. */
+static void test_clean_equals_ecu(void)
+{
+    rig r;
+    mrs_ecu_f32 e;
+    mrs_ecu_out_f32 eo;
+    setup(&r);
+    CHECK(mrs_ecu_init_f32(&e, &r.S.p.ecu) == MRS_OK);
+    int differ = 0;
+    for (int k = 0; k < 3000; ++k) {
+        mrs_can_frame f;
+        mrs_meas_f32 m = meas(k), q;
+        CHECK(mrs_can_sensor_pack_f32(0u, &m, &f));
+        CHECK(mrs_can_sensor_unpack_f32(&f, NULL, &q));
+        mrs_ecu_step_f32(&e, &q, &eo);
+        tick(&r, true);
+        differ += (r.o.voltage != eo.voltage) || (r.o.mode != MRS_CAN_MODE_ACTIVE);
+    }
+    CHECK(differ == 0);
+}
+
+/* Silence from a held voltage: DEGRADED for timeout-1 ticks, then FAILSAFE
+ * ramping at the slew step to v_failsafe within the bound. */
+static void test_timeout_ramps_to_failsafe(void)
+{
+    rig r;
+    setup(&r);
+    int k = 0;
+    do { /* run until the law commands more than a few ramp steps */
+        tick(&r, true);
+    } while (r.o.voltage < 10.0f * r.S.slew_step && ++k < 5000);
+    CHECK(k < 5000);
+    const float held = r.o.voltage;
+    const uint32_t n = r.S.p.timeout_ticks;
+    uint32_t t = 0u;
+    for (; t + 1u < n; ++t) {
+        tick(&r, false);
+        CHECK(r.o.mode == MRS_CAN_MODE_DEGRADED && r.o.voltage == held);
+    }
+    float prev = held;
+    for (; t < mrs_sup_failsafe_bound_ticks(&r.S); ++t) {
+        tick(&r, false);
+        CHECK(r.o.mode == MRS_CAN_MODE_FAILSAFE && r.o.ramping);
+        CHECK(fabsf(prev - r.o.voltage) <= r.S.slew_step + 1e-6f);
+        prev = r.o.voltage;
+    }
+    CHECK(r.o.voltage == r.S.p.ecu.v_failsafe);
+    CHECK((r.o.faults & MRS_SUP_FAULT_TIMEOUT) != 0u);
+    /* Recovery: recovery_frames clean ticks, then ACTIVE with the faults cleared. */
+    for (uint32_t i = 0u; i < r.S.p.recovery_frames; ++i) {
+        CHECK(r.o.mode == MRS_CAN_MODE_FAILSAFE);
+        tick(&r, true);
+    }
+    CHECK(r.o.mode == MRS_CAN_MODE_ACTIVE && (r.o.faults & MRS_SUP_FAULT_MASK) == 0u);
+}
+
+/* A body accelerometer frozen while the wheel moves: ACC_STUCK, FAILSAFE. */
+static void test_stuck_body(void)
+{
+    rig r;
+    setup(&r);
+    for (int k = 0; k < 200; ++k) {
+        tick(&r, true);
+    }
+    const float frozen = meas(r.k).body_acc;
+    int detected_after = -1;
+    for (int k = 0; k < 200 && detected_after < 0; ++k) {
+        mrs_meas_f32 m = meas(r.k);
+        m.body_acc = frozen;
+        send(&r, &m);
+        tick(&r, false);
+        if ((r.o.detected & MRS_SUP_FAULT_ACC_STUCK) != 0u) {
+            detected_after = k;
+        }
+    }
+    CHECK(detected_after == (int)r.S.p.stuck_ticks);
+    CHECK(r.o.mode == MRS_CAN_MODE_FAILSAFE);
+}
+
+/* Every supervisor parameter is refused with its own code; NULLs are safe. */
+static void test_validation_and_null(void)
+{
+    mrs_sup_params_f32 p;
+    mrs_sup_f32 S;
+    mrs_sup_out_f32 o;
+    mrs_sup_params_default_f32(&p);
+    p.corner = 4u;
+    CHECK(mrs_sup_init_f32(&S, &p) == MRS_ERR_SUP_CORNER);
+    mrs_sup_tick_f32(&S, &o);
+    CHECK(o.voltage == 0.0f && (o.faults & MRS_FLAG_NOT_INITIALISED) != 0u);
+    mrs_sup_params_default_f32(&p);
+    p.timeout_ticks = 0u;
+    CHECK(mrs_sup_validate_f32(&p) == MRS_ERR_SUP_TIMEOUT);
+    mrs_sup_params_default_f32(&p);
+    p.slew = NAN;
+    CHECK(mrs_sup_validate_f32(&p) == MRS_ERR_SUP_SLEW);
+    mrs_sup_params_default_f32(&p);
+    p.stuck_motion = INFINITY;
+    CHECK(mrs_sup_validate_f32(&p) == MRS_ERR_SUP_STUCK_MOTION);
+    CHECK(mrs_sup_init_f32(NULL, &p) == MRS_ERR_NULL);
+    CHECK(mrs_sup_init_f32(&S, NULL) == MRS_ERR_NULL);
+    CHECK(mrs_sup_rx_f32(NULL, NULL, NULL) == MRS_E2E_BAD_ARGUMENT);
+    mrs_sup_tick_f32(NULL, NULL);
+    mrs_sup_clear_faults_f32(NULL);
+    CHECK(mrs_sup_failsafe_bound_ticks(NULL) == 0u);
+}
+
+int main(void)
+{
+    test_clean_equals_ecu();
+    test_timeout_ramps_to_failsafe();
+    test_stuck_body();
+    test_validation_and_null();
+    printf("%s: %d failure(s)\n", failures ? "FAILED" : "ok", failures);
+    return failures ? 1 : 0;
+}
