@@ -59,4 +59,6 @@ class FaultBus(can.BusABC):
 
 
 def _snapshot(o) -> tuple:
-    return (o.mode, o.voltage, o.faults, o.detected, o.ramping)
+    """(mode, voltage, faults, detected, ramping, ECU's own voltage or None)."""
+    return (o.mode, o.voltage, o.faults, o.detected, o.ramping,
+            o.ecu.voltage if o.stepped else None)

@@ -12,8 +12,9 @@ Row fields:
   voltage_within_limits / out_of_limit_ticks
                    every ECU output and every voltage the plant applied is
                    finite and in [Vmin, Vmax]
-  max_ramp_step_v  largest change of the ECU's voltage on a ramping tick
-                   (at most slew_step_v)
+  max_ramp_step_v  largest change of the commanded voltage in a fail-safe
+                   transition: from entering FAILSAFE until, after it, the
+                   command meets the ECU's own voltage (at most slew_step_v)
   recovered / recovery_tick / ticks_to_recover
                    first tick after the fault's end in mode ACTIVE with no
                    latched fault bit
@@ -21,7 +22,10 @@ Row fields:
 """
 from __future__ import annotations
 
+import functools
 import math
+
+import numpy as np
 
 from bindings._mrsusp import lib
 from bindings.supervisor import FAULT_BITS, MODES, Supervisor, fault_names
@@ -30,17 +34,35 @@ from can_bridge.faults import kinds
 from can_bridge.faults.proxy import FaultBus
 from can_bridge.plant_node import PlantNode
 
-INJECT_AT = 300     # ticks of clean running first (past the RESTARTED latch)
+INJECT_AT = 300     # earliest injection: clean running first (past the RESTARTED latch)
+SEARCH = 1200       # ticks searched for the worst injection tick (see injection_tick)
 TAIL = 400          # ticks after the fault for the recovery
 RAMP_TOL = 1e-6     # V: float32 rounding of v + step
 MODE_OF = {name: code for code, name in MODES.items()}
 
 
-def run_fault(fault: kinds.Fault, seed: int = 0) -> dict:
+@functools.lru_cache(maxsize=None)
+def injection_tick(seed: int, stroke_sensor: bool) -> int:
+    """The tick in [INJECT_AT, INJECT_AT + SEARCH) after the highest command
+    of the fault-free run (which a faulted run equals up to its injection):
+    the fail-safe ramp then has the most of the range to cover. The road
+    does not depend on the run's length, so one search serves every fault."""
+    from sim.closed_loop import run_semiactive
+    from can_bridge.sil import scenario_for
+    from can_bridge.transport import CodecTransport
+    end = INJECT_AT + SEARCH
+    scenario = scenario_for(max(end * lib.MRS_ECU_DEFAULT_DT, 1.1), seed, stroke_sensor)
+    volts = run_semiactive(scenario, CodecTransport()).voltages
+    return INJECT_AT + int(np.argmax(volts[INJECT_AT - 1:end - 1]))
+
+
+def run_fault(kind: str, seed: int = 0) -> dict:
     from sim.closed_loop import PlantSide
     from can_bridge.sil import scenario_for
-    ticks = fault.end + TAIL
-    scenario = scenario_for(max(ticks * lib.MRS_ECU_DEFAULT_DT, 1.1), seed, fault.stroke_sensor)
+    probe = {f.kind: f for f in kinds.catalogue(INJECT_AT, seed)}[kind]
+    start = injection_tick(seed, probe.stroke_sensor)
+    fault = {f.kind: f for f in kinds.catalogue(start, seed)}[kind]
+    scenario = scenario_for((fault.end + TAIL) * lib.MRS_ECU_DEFAULT_DT, seed, fault.stroke_sensor)
     overrides = scenario.ecu_overrides()
     plant = PlantSide(scenario)
     bus = FaultBus(lambda: EcuCore(1, overrides), fault)
@@ -74,9 +96,7 @@ def score(fault: kinds.Fault, trace: list, applied, sup: Supervisor) -> dict:
         bound = fault.duration      # a restart: the boot itself
     else:
         bound = sup.params.timeout_ticks - 1
-    steps = [abs(on[i][1][1] - on[i - 1][1][1]) for i in range(1, len(on))
-             if on[i][1][4] and on[i][0] == on[i - 1][0] + 1]
-    max_step = max(steps, default=0.0)
+    max_step = max(transition_steps(on), default=0.0)
     recovery = next((k for k, s in on if k >= fault.end and s[0] == lib.MRS_CAN_MODE_ACTIVE
                      and not s[2] & lib.MRS_SUP_FAULT_MASK), None)
     reaction = None if reached is None else reached - fault.start
@@ -105,14 +125,29 @@ def score(fault: kinds.Fault, trace: list, applied, sup: Supervisor) -> dict:
     return row
 
 
+def transition_steps(on: list) -> list:
+    """|voltage change| of each tick inside a fail-safe transition, judged
+    from modes and voltages alone (not from the firmware's ramping flag)."""
+    steps, inside = [], False
+    for (k0, a), (k1, b) in zip(on, on[1:]):
+        if k1 != k0 + 1:        # the ECU was off in between: a new start
+            inside = False
+            continue
+        inside = inside or b[0] == lib.MRS_CAN_MODE_FAILSAFE
+        if inside:
+            steps.append(abs(b[1] - a[1]))
+            if b[0] != lib.MRS_CAN_MODE_FAILSAFE and b[5] is not None and b[1] == b[5]:
+                inside = False  # blended into the ECU's voltage: transition over
+    return steps
+
+
 def run(kinds_wanted=None, seed: int = 0) -> dict:
-    faults = kinds.catalogue(INJECT_AT, seed)
-    known = [f.kind for f in faults]
+    known = [f.kind for f in kinds.catalogue(INJECT_AT, seed)]
     wanted = known if not kinds_wanted else list(kinds_wanted)
     unknown = sorted(set(wanted) - set(known))
     if unknown:
         raise ValueError(f"unknown fault kind(s) {', '.join(unknown)}; known: {', '.join(known)}")
-    rows = [run_fault(f, seed) for f in faults if f.kind in wanted]
+    rows = [run_fault(k, seed) for k in known if k in wanted]
     sup = Supervisor(0)
     p = sup.params
     return {

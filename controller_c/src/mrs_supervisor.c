@@ -10,7 +10,6 @@
 #define CH_BODY   0u
 #define CH_WHEEL  1u
 #define CH_STROKE 2u
-#define CH_COUNT  3u
 
 /* The largest finite value a sensor frame carries: a signal at this code was
  * saturated by the sender, so the sensor is beyond its range. */
@@ -20,17 +19,16 @@
 
 void mrs_sup_params_default_f32(mrs_sup_params_f32 *p)
 {
-    if (p == NULL) {
-        return;
+    if (p != NULL) {
+        mrs_ecu_params_default_f32(&p->ecu);
+        p->corner = (uint8_t)MRS_CAN_CORNER_FL;
+        p->e2e_max_delta = (uint8_t)MRS_CAN_E2E_DEFAULT_MAX_DELTA;
+        p->timeout_ticks = (uint16_t)MRS_SUP_DEFAULT_TIMEOUT_TICKS;
+        p->recovery_frames = (uint16_t)MRS_SUP_DEFAULT_RECOVERY_FRAMES;
+        p->stuck_ticks = (uint16_t)MRS_SUP_DEFAULT_STUCK_TICKS;
+        p->stuck_motion = MRS_SUP_DEFAULT_STUCK_MOTION;
+        p->slew = MRS_SUP_DEFAULT_SLEW;
     }
-    mrs_ecu_params_default_f32(&p->ecu);
-    p->corner = (uint8_t)MRS_CAN_CORNER_FL;
-    p->e2e_max_delta = (uint8_t)MRS_CAN_E2E_DEFAULT_MAX_DELTA;
-    p->timeout_ticks = (uint16_t)MRS_SUP_DEFAULT_TIMEOUT_TICKS;
-    p->recovery_frames = (uint16_t)MRS_SUP_DEFAULT_RECOVERY_FRAMES;
-    p->stuck_ticks = (uint16_t)MRS_SUP_DEFAULT_STUCK_TICKS;
-    p->stuck_motion = MRS_SUP_DEFAULT_STUCK_MOTION;
-    p->slew = MRS_SUP_DEFAULT_SLEW;
 }
 
 /* The ramp over [Vmin, Vmax] at `slew` lasts between the two limits. */
@@ -44,67 +42,71 @@ static bool slew_ok(float slew, float vmin, float vmax)
     return ok;
 }
 
+/* The supervisor's own parameters (the ECU's are checked first). */
+static mrs_status_t validate_own(const mrs_sup_params_f32 *p)
+{
+    const float dt = p->ecu.dt;
+    mrs_status_t st = MRS_OK;
+    if (p->corner >= (uint8_t)MRS_CAN_CORNERS) {
+        st = MRS_ERR_SUP_CORNER;
+    } else if ((p->e2e_max_delta < 1u) ||
+               ((uint32_t)p->e2e_max_delta > ((uint32_t)MRS_CAN_E2E_COUNTER_MOD - 2u))) {
+        st = MRS_ERR_SUP_E2E_MAX_DELTA;
+    } else if ((p->timeout_ticks < 1u) || (((float)p->timeout_ticks * dt) > MRS_SUP_TIMEOUT_MAX_S)) {
+        st = MRS_ERR_SUP_TIMEOUT;
+    } else if ((p->recovery_frames < 1u) || (p->recovery_frames > MRS_SUP_RECOVERY_MAX)) {
+        st = MRS_ERR_SUP_RECOVERY;
+    } else if ((p->stuck_ticks < MRS_SUP_STUCK_TICKS_MIN) ||
+               (((float)p->stuck_ticks * dt) > MRS_SUP_STUCK_MAX_S)) {
+        st = MRS_ERR_SUP_STUCK_TICKS;
+    } else if (!mrs_finite(p->stuck_motion) || !(p->stuck_motion > 0.0f)) {
+        st = MRS_ERR_SUP_STUCK_MOTION;
+    } else if (!slew_ok(p->slew, p->ecu.vlaw.vmin, p->ecu.vlaw.vmax)) {
+        st = MRS_ERR_SUP_SLEW;
+    } else {
+        /* all valid */
+    }
+    return st;
+}
+
 mrs_status_t mrs_sup_validate_f32(const mrs_sup_params_f32 *p)
 {
-    if (p == NULL) {
-        return MRS_ERR_NULL;
-    }
-    mrs_status_t st = mrs_ecu_validate_f32(&p->ecu);
-    const float dt = p->ecu.dt;
-    if ((st == MRS_OK) && (p->corner >= (uint8_t)MRS_CAN_CORNERS)) {
-        st = MRS_ERR_SUP_CORNER;
-    }
-    if ((st == MRS_OK) &&
-        ((p->e2e_max_delta < 1u) || (p->e2e_max_delta > (uint8_t)(MRS_CAN_E2E_COUNTER_MOD - 2)))) {
-        st = MRS_ERR_SUP_E2E_MAX_DELTA;
-    }
-    if ((st == MRS_OK) && ((p->timeout_ticks < 1u) ||
-                           (((float)p->timeout_ticks * dt) > MRS_SUP_TIMEOUT_MAX_S))) {
-        st = MRS_ERR_SUP_TIMEOUT;
-    }
-    if ((st == MRS_OK) &&
-        ((p->recovery_frames < 1u) || (p->recovery_frames > MRS_SUP_RECOVERY_MAX))) {
-        st = MRS_ERR_SUP_RECOVERY;
-    }
-    if ((st == MRS_OK) && ((p->stuck_ticks < MRS_SUP_STUCK_TICKS_MIN) ||
-                           (((float)p->stuck_ticks * dt) > MRS_SUP_STUCK_MAX_S))) {
-        st = MRS_ERR_SUP_STUCK_TICKS;
-    }
-    if ((st == MRS_OK) && (!mrs_finite(p->stuck_motion) || !(p->stuck_motion > 0.0f))) {
-        st = MRS_ERR_SUP_STUCK_MOTION;
-    }
-    if ((st == MRS_OK) && !slew_ok(p->slew, p->ecu.vlaw.vmin, p->ecu.vlaw.vmax)) {
-        st = MRS_ERR_SUP_SLEW;
+    mrs_status_t st = MRS_ERR_NULL;
+    if (p != NULL) {
+        st = mrs_ecu_validate_f32(&p->ecu);
+        if (st == MRS_OK) {
+            st = validate_own(p);
+        }
     }
     return st;
 }
 
 mrs_status_t mrs_sup_init_f32(mrs_sup_f32 *S, const mrs_sup_params_f32 *p)
 {
-    if (S == NULL) {
-        return MRS_ERR_NULL;
-    }
-    (void)memset(S, 0, sizeof *S);
-    mrs_status_t st = mrs_sup_validate_f32(p);
-    if (st == MRS_OK) {
-        S->p = *p;
-        st = mrs_ecu_init_f32(&S->ecu, &p->ecu);
-    }
-    if ((st == MRS_OK) &&
-        !mrs_can_e2e_rx_init(&S->rx, (mrs_can_msg_t)((uint32_t)MRS_CAN_MSG_SENSOR_FL + p->corner),
-                             p->e2e_max_delta)) {
-        st = MRS_ERR_SUP_E2E_MAX_DELTA; /* unreachable after validation; kept fail-closed */
-    }
-    if (st != MRS_OK) {
+    static const mrs_can_msg_t sensor_msg[MRS_CAN_CORNERS] = {
+        MRS_CAN_MSG_SENSOR_FL, MRS_CAN_MSG_SENSOR_FR, MRS_CAN_MSG_SENSOR_RL, MRS_CAN_MSG_SENSOR_RR};
+    mrs_status_t st = MRS_ERR_NULL;
+    if (S != NULL) {
         (void)memset(S, 0, sizeof *S);
-        return st;
+        st = mrs_sup_validate_f32(p);
+        if (st == MRS_OK) {
+            S->p = *p;
+            st = mrs_ecu_init_f32(&S->ecu, &p->ecu);
+        }
+        if ((st == MRS_OK) && !mrs_can_e2e_rx_init(&S->rx, sensor_msg[p->corner], p->e2e_max_delta)) {
+            st = MRS_ERR_SUP_E2E_MAX_DELTA; /* unreachable after validation; kept fail-closed */
+        }
+        if (st == MRS_OK) {
+            S->slew_step = p->slew * p->ecu.dt;
+            S->mode = (uint8_t)MRS_CAN_MODE_INIT;
+            S->v_out = p->ecu.v_failsafe;
+            S->latched = MRS_SUP_FAULT_RESTARTED;
+            S->magic = MRS_SUP_MAGIC;
+        } else {
+            (void)memset(S, 0, sizeof *S);
+        }
     }
-    S->slew_step = p->slew * p->ecu.dt;
-    S->mode = (uint8_t)MRS_CAN_MODE_INIT;
-    S->v_out = p->ecu.v_failsafe;
-    S->latched = MRS_SUP_FAULT_RESTARTED;
-    S->magic = MRS_SUP_MAGIC;
-    return MRS_OK;
+    return st;
 }
 
 static bool is_init(const mrs_sup_f32 *S) { return (S != NULL) && (S->magic == MRS_SUP_MAGIC); }
@@ -282,19 +284,9 @@ static void next_mode(mrs_sup_f32 *S, bool acc_ok, bool clean, uint16_t detected
     }
 }
 
-void mrs_sup_tick_f32(mrs_sup_f32 *S, mrs_sup_out_f32 *out)
+/* One tick of an initialised supervisor; o is zeroed by the caller. */
+static void step(mrs_sup_f32 *S, mrs_sup_out_f32 *o)
 {
-    mrs_sup_out_f32 o;
-    (void)memset(&o, 0, sizeof o);
-    if (!is_init(S)) {
-        o.mode = (uint8_t)MRS_CAN_MODE_INIT;
-        o.faults = MRS_FLAG_NOT_INITIALISED; /* voltage stays 0 V: coil off */
-        o.ecu.flags = MRS_FLAG_NOT_INITIALISED;
-        if (out != NULL) {
-            *out = o;
-        }
-        return;
-    }
     const mrs_ecu_params_f32 *ep = &S->p.ecu;
     uint16_t detected = S->pending;
     bool acc_ok = false;
@@ -315,23 +307,23 @@ void mrs_sup_tick_f32(mrs_sup_f32 *S, mrs_sup_out_f32 *out)
     S->latched |= detected;
     next_mode(S, acc_ok, acc_ok && (detected == 0u), detected);
 
-    float v = S->v_out; /* no new data, no new decision: hold */
-    const bool failsafe = (S->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE);
-    const bool blend = o.stepped && S->ramping && !failsafe;
     if (acc_ok) {
         /* Also in FAILSAFE: good samples warm the filters up for recovery. */
-        mrs_ecu_step_f32(&S->ecu, &m, &o.ecu);
-        o.stepped = true;
+        mrs_ecu_step_f32(&S->ecu, &m, &o->ecu);
+        o->stepped = true;
     }
+    float v = S->v_out; /* no new data, no new decision: hold */
+    const bool failsafe = (S->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE);
+    const bool blend = o->stepped && S->ramping && !failsafe;
     if (failsafe) {
         v = slew_toward(S->v_out, ep->v_failsafe, S->slew_step);
     } else if (S->mode == (uint8_t)MRS_CAN_MODE_INIT) {
         v = ep->v_failsafe;
     } else if (blend) {
-        v = slew_toward(S->v_out, o.ecu.voltage, S->slew_step);
-        S->ramping = !(v == o.ecu.voltage);
-    } else if (o.stepped) {
-        v = o.ecu.voltage;
+        v = slew_toward(S->v_out, o->ecu.voltage, S->slew_step);
+        S->ramping = !(v == o->ecu.voltage);
+    } else if (o->stepped) {
+        v = o->ecu.voltage;
     } else {
         /* DEGRADED without a sample: hold */
     }
@@ -346,12 +338,25 @@ void mrs_sup_tick_f32(mrs_sup_f32 *S, mrs_sup_out_f32 *out)
      * really holds, which differs from the ECU's own while ramping. */
     S->ecu.v_prev = v;
 
-    o.voltage = v;
-    o.ramping = failsafe || blend;
-    o.mode = S->mode;
-    o.detected = detected;
-    o.faults = (uint16_t)((S->latched & MRS_SUP_FAULT_MASK) |
-                          (o.ecu.flags & (uint32_t)MRS_CAN_FAULTS_ECU_MASK));
+    o->voltage = v;
+    o->ramping = failsafe || blend;
+    o->mode = S->mode;
+    o->detected = detected;
+    o->faults = (uint16_t)((S->latched & MRS_SUP_FAULT_MASK) |
+                          (o->ecu.flags & (uint32_t)MRS_CAN_FAULTS_ECU_MASK));
+}
+
+void mrs_sup_tick_f32(mrs_sup_f32 *S, mrs_sup_out_f32 *out)
+{
+    mrs_sup_out_f32 o;
+    (void)memset(&o, 0, sizeof o);
+    if (is_init(S)) {
+        step(S, &o);
+    } else {
+        o.mode = (uint8_t)MRS_CAN_MODE_INIT;
+        o.faults = MRS_FLAG_NOT_INITIALISED; /* voltage stays 0 V: coil off */
+        o.ecu.flags = MRS_FLAG_NOT_INITIALISED;
+    }
     if (out != NULL) {
         *out = o;
     }
