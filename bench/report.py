@@ -59,6 +59,9 @@ def markdown(res: dict) -> str:
     for section, key, label, unit in ROWS:
         value = fmt(res[key]) if key in res else ("failed" if section in failed else "not run")
         lines.append(f"| {label} | {value} | {unit} |")
+    if "fw_cost_written" in res:
+        lines += ["", f"Firmware figures: build/bench/fw_cost.json written {res['fw_cost_written']} "
+                  "by `make fw-cost`."]
     if "boucwen_rk4_step_s" in res:
         lines += ["", f"Damper test: {res['damper_test']}; Bouc-Wen RK4 at h = "
                   f"{res['boucwen_rk4_step_s'] * 1e6:g} us, worst force error "

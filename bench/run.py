@@ -20,6 +20,7 @@ its figures are not the benchmark's.
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import pathlib
 import sys
@@ -39,7 +40,9 @@ def fw_cost(args) -> dict:
     missing = [k for k in FW_KEYS if k not in data]
     if missing:
         raise RuntimeError(f"{args.fw_cost} lacks {', '.join(missing)}: rerun `make fw-cost`")
-    return data
+    # make bench reruns fw-cost first; run alone, the file may be older than this run.
+    mtime = datetime.datetime.fromtimestamp(args.fw_cost.stat().st_mtime, datetime.timezone.utc)
+    return {**data, "fw_cost_written": mtime.isoformat(timespec="seconds")}
 
 
 def damper(args) -> dict:
