@@ -111,7 +111,7 @@ class Ecu:
 
 
 def plant_rhs(scenario: Scenario):
-    """(rhs, fd_rest): rhs(v) binds a held voltage and gives
+    """rhs(v) binds a held voltage and gives
     deriv(z2, z2d, z1, z1d, b, q) -> (z2dd, z1dd, fd, db). As in
     sim.quarter_car, the branch follows the stroke acceleration of the
     previous evaluation, kept in a one-element list."""
@@ -138,14 +138,14 @@ def plant_rhs(scenario: Scenario):
             return z2dd, z1dd, fd, db
         return deriv
 
-    return rhs, fd_rest
+    return rhs
 
 
 def run(scenario: Scenario) -> dict:
     """The whole run: plant record arrays (z2dd, x, tyre_load, ...) per tick."""
     check_scenario(scenario)
     ecu = Ecu(scenario.ecu_overrides())
-    rhs, _ = plant_rhs(scenario)
+    rhs = plant_rhs(scenario)
     dt, n_sub = scenario.dt, scenario.n_substeps
     g = scenario.car.g if scenario.sensors.gravity else 0.0
     bias_b, bias_w = scenario.sensors.body_bias, scenario.sensors.wheel_bias

@@ -32,11 +32,11 @@ from dataclasses import fields
 
 import numpy as np
 
+from bindings._mrsusp import lib
 from bindings.firmware import Damper
 from sim._fastsim import ffi as fs_ffi
 from sim.boucwen import BoucWenParams, rates, rk4_response, step_error
 from sim.fv_loops import Stroke
-from bindings._mrsusp import lib
 
 ACCURACY = 0.01          # force error / peak force
 STEPS = (200e-6, 100e-6, 50e-6, 25e-6)  # RK4 candidates, s, largest first

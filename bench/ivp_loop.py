@@ -23,7 +23,7 @@ def run(scenario: Scenario) -> dict:
     """The whole run: plant record arrays per tick, as baseline_loop.run."""
     check_scenario(scenario)
     ecu = Ecu(scenario.ecu_overrides())
-    rhs, _ = plant_rhs(scenario)
+    rhs = plant_rhs(scenario)
     dt = scenario.dt
     g = scenario.car.g if scenario.sensors.gravity else 0.0
     bias_b, bias_w = scenario.sensors.body_bias, scenario.sensors.wheel_bias
