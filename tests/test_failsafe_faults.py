@@ -1,0 +1,108 @@
+"""Fault injection between the plant and ECU nodes: every fault kind is
+detected and handled as specified, with zero out-of-limit voltages; the
+proxy is transparent without a fault; the CLI writes the scoreboard."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from bindings._mrsusp import lib
+from bindings.supervisor import FAULT_BITS, Supervisor
+from can_bridge.ecu_node import EcuCore
+from can_bridge.faults import kinds, scoreboard
+from can_bridge.faults.proxy import FaultBus
+from can_bridge.plant_node import PlantNode
+from can_bridge.sil import scenario_for
+from can_bridge.transport import CodecTransport
+from sim.closed_loop import PlantSide, run_semiactive
+
+KINDS = [f.kind for f in kinds.catalogue(0)]
+
+
+@pytest.fixture(scope="module")
+def board():
+    return scoreboard.run()
+
+
+def test_catalogue_covers_the_hostile_bus():
+    required = {"drop_single", "drop_burst_1000", "delay", "jitter", "duplicate", "replay", "crc",
+                "counter_stuck", "counter_jump", "wrong_dlc", "wrong_id", "out_of_range",
+                "bus_silence", "stuck_sensor", "ecu_restart"}
+    assert required <= set(KINDS)
+    assert max(f.duration for f in kinds.catalogue(0) if isinstance(f, kinds.Drop)) == 1000
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_each_fault_is_detected_and_handled(board, kind):
+    row = next(r for r in board["rows"] if r["kind"] == kind)
+    fault = next(f for f in kinds.catalogue(0) if f.kind == kind)
+    assert row["detected_at"] is not None and row["detected_at"] >= row["injected_at"]
+    assert set(row["detected_bits"]) & set(fault.bits), row["detected_bits"]
+    assert row["reaction_ticks"] is not None and row["within_bound"], row
+    assert row["out_of_limit_ticks"] == 0 and row["voltage_within_limits"]
+    assert row["max_ramp_step_v"] <= row["slew_step_v"] + 1e-6
+    assert row["recovered"] and row["recovery_tick"] >= row["injected_at"] + row["duration_ticks"]
+    assert row["handled"]
+
+
+def test_failsafe_rows_ramp_from_a_real_voltage(board):
+    """The injection tick is chosen after a high command, so the fail-safe
+    rows exercise the ramp rather than start at 0 V."""
+    sup = Supervisor()
+    rows = [r for r in board["rows"] if r["expected_mode"] == "FAILSAFE"]
+    assert all(r["voltage_at_injection"] == sup.vmax for r in rows)
+    silence = next(r for r in rows if r["kind"] == "bus_silence")
+    ramp = int(np.ceil((sup.vmax - sup.v_failsafe) / sup.slew_step - 1e-4))
+    # ticks after the injection tick: N - 1 held, then the ramp's last step
+    assert silence["reaction_ticks"] == (sup.params.timeout_ticks - 1) + (ramp - 1)
+    assert silence["max_ramp_step_v"] == pytest.approx(sup.slew_step, abs=1e-6)
+
+
+def test_proxy_without_fault_equals_the_inprocess_loop():
+    """A fault that never fires: the proxied run is the reference run."""
+    scenario = scenario_for(1.5, seed=2)
+    never = kinds.Drop("never", 10**9, 1, kinds.DEGRADED, ("MISSED",), "never injected")
+    plant = PlantSide(scenario)
+    bus = FaultBus(lambda: EcuCore(1, scenario.ecu_overrides()), never)
+    PlantNode(plant).run(bus, {"interface": "faults"})
+    ref = run_semiactive(scenario, CodecTransport())
+    assert np.array_equal(plant.voltage, ref.voltages) and np.ptp(ref.voltages) > 0
+    assert all(s[0] == lib.MRS_CAN_MODE_ACTIVE for s in bus.trace)
+
+
+def test_score_fails_a_run_without_reaction():
+    """The scoring can say no: a clean trace scored as if faulted."""
+    sup = Supervisor()
+    fault = kinds.Drop("pretend", 10, 5, kinds.FAILSAFE, ("TIMEOUT",), "not really injected")
+    clean = [(lib.MRS_CAN_MODE_ACTIVE, 1.0, 0, 0, False, 1.0)] * 100
+    row = scoreboard.score(fault, clean, np.full(100, 1.0), sup)
+    assert row["detected_at"] is None and not row["handled"]
+    jumpy = [(lib.MRS_CAN_MODE_FAILSAFE, v, FAULT_BITS["TIMEOUT"], FAULT_BITS["TIMEOUT"], True, None)
+             for v in [2.0, 0.0] * 50]
+    row = scoreboard.score(fault, jumpy, np.zeros(100), sup)
+    assert row["max_ramp_step_v"] == 2.0 and not row["handled"]
+    wild = scoreboard.score(fault, clean, np.full(100, 99.0), sup)
+    assert wild["out_of_limit_ticks"] == 100 and not wild["voltage_within_limits"]
+
+
+def test_cli_writes_the_scoreboard(tmp_path):
+    out = tmp_path / "faults.json"
+    p = subprocess.run([sys.executable, "-m", "can_bridge", "faults", "--kinds", "drop_single,crc",
+                        "--json", str(out)], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    board = json.loads(out.read_text())
+    assert [r["kind"] for r in board["rows"]] == ["drop_single", "crc"]
+    assert board["all_handled"] is True and board["parameters"]["timeout_ticks"] > 0
+    assert "crc" in p.stdout and "all handled: yes" in p.stdout
+
+
+@pytest.mark.parametrize("args,message", [
+    (["--kinds", "nope"], "unknown fault kind(s) nope"),
+    (["--kinds", "crc", "--json", "/nonexistent/dir/x.json"], "cannot write"),
+])
+def test_cli_errors_are_one_line(args, message):
+    p = subprocess.run([sys.executable, "-m", "can_bridge", "faults", *args],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and message in p.stderr and "Traceback" not in p.stderr

@@ -1,0 +1,271 @@
+"""The C fail-safe supervisor (mrs_supervisor.h) frame by frame: E2E and
+plausibility checks, the mode machine, the ramps, latching, parameters."""
+import math
+
+import can
+import numpy as np
+import pytest
+
+from bindings import firmware as fw
+from bindings._mrsusp import ffi, lib
+from bindings.supervisor import FAULT_BITS, Supervisor
+from can_bridge import codec
+from can_bridge.ecu_node import STATUS_EVERY, EcuCore
+from can_bridge.faults.kinds import edit, signal
+from failsafe_rig import MODE, Rig, wave
+
+P = Supervisor().params
+N, M, K = P.timeout_ticks, P.recovery_frames, P.stuck_ticks
+TOL = 1e-6
+
+
+def test_clean_frames_give_the_bare_ecu_voltage_bit_for_bit():
+    rig, ecu = Rig(), fw.Ecu()
+    expected = []
+    for k in range(3000):
+        f = rig.frame()
+        _, s = codec.unpack_sensor(f)
+        expected.append(ecu.step_raw(s.body_acc, s.wheel_acc, s.stroke).voltage)
+        rig.tick(f)
+    assert np.array_equal(rig.voltages, np.array(expected))
+    assert set(rig.modes) == {MODE["ACTIVE"]}
+    assert np.ptp(rig.voltages) == rig.sup.vmax - rig.sup.vmin  # the law really works
+
+
+def test_silence_holds_then_ramps_to_failsafe_within_the_bound():
+    rig = Rig()
+    held = rig.until_voltage(rig.sup.vmax)
+    for _ in range(N - 1):  # no data, no new decision: hold
+        o = rig.tick()
+        assert o.mode == MODE["DEGRADED"] and o.voltage == held and o.detected & lib.MRS_SUP_FAULT_MISSED
+    steps = []
+    while rig.outs[-1][1] != rig.sup.v_failsafe:
+        o = rig.tick()
+        assert o.mode == MODE["FAILSAFE"] and o.ramping
+        steps.append(rig.outs[-2][1] - o.voltage)
+        assert len(rig.outs) - 1 <= 10_000
+    ticks = N - 1 + len(steps)
+    assert ticks <= rig.sup.failsafe_bound_ticks
+    # every step but the last is exactly the slew step: a ramp, not a jump
+    assert np.allclose(steps[:-1], rig.sup.slew_step, rtol=0, atol=TOL)
+    assert 0 < steps[-1] <= rig.sup.slew_step + TOL
+    assert len(steps) == math.ceil((held - rig.sup.v_failsafe) / rig.sup.slew_step - 1e-4)
+    assert o.faults & lib.MRS_SUP_FAULT_TIMEOUT and o.detected & lib.MRS_SUP_FAULT_TIMEOUT
+
+
+def test_recovery_after_m_clean_ticks_ramps_into_the_law():
+    # A hard fail-safe (Vmax) so that the law, mostly near 0 V, is far away.
+    rig = Rig(ecu={"v_failsafe": lib.MRS_VLAW_DEFAULT_VMAX})
+    rig.good(200)
+    for _ in range(N + 40):
+        rig.tick()
+    assert rig.outs[-1][0] == MODE["FAILSAFE"] and rig.outs[-1][1] == rig.sup.v_failsafe
+    first = len(rig.outs)
+    rig.good(M - 1)
+    assert set(rig.modes[first:]) == {MODE["FAILSAFE"]}
+    assert set(rig.voltages[first:]) == {rig.sup.v_failsafe}
+    o = rig.good()
+    assert o.mode == MODE["ACTIVE"] and not o.faults & lib.MRS_SUP_FAULT_MASK
+    # From here the command moves at most one slew step per tick until it
+    # meets the ECU's own voltage, and is the ECU's voltage after that.
+    rig.good(400)
+    tail = rig.outs[first + M - 1:]
+    met = next(i for i, o in enumerate(tail) if o[1] == o[5])
+    v = np.array([o[1] for o in tail])
+    assert np.all(np.abs(np.diff(v[:met + 1])) <= rig.sup.slew_step + TOL)
+    assert all(o[1] == o[5] for o in tail[met:])
+    assert met > 1 and any(abs(o[5] - o[1]) > rig.sup.slew_step for o in tail[:met])  # a real blend
+
+
+def test_one_bad_frame_degrades_latches_and_recovery_clears():
+    rig = Rig()
+    rig.good(100)
+    bad = rig.frame()
+    bad.data[4] ^= 0x01
+    o = rig.tick(bad)
+    assert o.mode == MODE["DEGRADED"] and o.detected & lib.MRS_SUP_FAULT_CRC
+    # the next frame's counter shows the frame the CRC error cost
+    assert rig.good().detected == lib.MRS_SUP_FAULT_SEQUENCE
+    rig.good(M - 1)
+    assert rig.outs[-1][0] == MODE["DEGRADED"] and rig.outs[-1][2] & lib.MRS_SUP_FAULT_CRC
+    o = rig.good()
+    assert o.mode == MODE["ACTIVE"] and not o.faults & lib.MRS_SUP_FAULT_MASK
+
+
+def test_explicit_clear_forgets_bits_but_not_the_recovery():
+    rig = Rig()
+    rig.good(100)
+    rig.tick()  # missed
+    rig.sup.clear_faults()
+    o = rig.good()
+    assert not o.faults & lib.MRS_SUP_FAULT_MASK and o.mode == MODE["DEGRADED"]
+
+
+def test_restart_latch_clears_after_m_clean_ticks():
+    rig = Rig()
+    o = rig.good()
+    assert o.mode == MODE["ACTIVE"] and o.faults & lib.MRS_SUP_FAULT_RESTARTED
+    rig.good(M - 2)
+    assert rig.outs[-1][2] & lib.MRS_SUP_FAULT_RESTARTED
+    assert not rig.good().faults & lib.MRS_SUP_FAULT_RESTARTED
+
+
+@pytest.mark.parametrize("name", ["BodyAcc", "WheelAcc"])
+def test_a_frozen_accelerometer_is_stuck_after_k_samples(name):
+    rig = Rig()
+    rig.good(300)
+    frozen = signal(rig.frame(), name)
+    for i in range(K + 5):
+        o = rig.good(**{name: frozen})
+        if o.detected & lib.MRS_SUP_FAULT_ACC_STUCK:
+            break
+    assert i == K  # K samples equal to the first frozen one
+    assert o.mode == MODE["FAILSAFE"] and not o.stepped
+
+
+def test_a_car_at_rest_is_not_stuck():
+    rig = Rig()
+    for _ in range(20 * K):
+        o = rig.tick(rig.frame(body=9.81, wheel=9.81))
+    assert o.mode == MODE["ACTIVE"] and not o.faults & lib.MRS_SUP_FAULT_MASK
+
+
+@pytest.mark.parametrize("name,raw", [("BodyAcc", lib.MRS_CAN_S16_RAW_MAX),
+                                      ("WheelAcc", lib.MRS_CAN_S16_RAW_MIN),
+                                      ("BodyAcc", lib.MRS_CAN_S16_INVALID),
+                                      ("WheelAcc", lib.MRS_CAN_S16_INVALID)])
+def test_saturated_or_invalid_acceleration_is_not_used(name, raw):
+    rig = Rig()
+    rig.good(100)
+    o = rig.good(**{name: raw})
+    assert o.detected & lib.MRS_SUP_FAULT_ACC_RANGE and not o.stepped
+    assert o.mode == MODE["DEGRADED"] and o.voltage == rig.outs[-2][1]
+    rig.good(N - 1, **{name: raw})
+    assert rig.outs[-1][0] == MODE["FAILSAFE"]
+
+
+def test_the_ecu_plausibility_limit_applies_inside_the_frame_range():
+    rig = Rig(ecu={"acc_limit": 20.0})
+    rig.good(10)
+    o = rig.tick(rig.frame(body=25.0))
+    assert o.detected & lib.MRS_SUP_FAULT_ACC_RANGE and not o.stepped
+
+
+def test_stroke_lost_degrades_and_control_goes_on_without_it():
+    rig, ref = Rig(ecu={"est.use_stroke": True}), fw.Ecu(**{"est.use_stroke": True})
+    for k in range(200):
+        f = rig.frame(stroke=0.001 * math.sin(k * 0.05))
+        _, s = codec.unpack_sensor(f)
+        ref.step_raw(s.body_acc, s.wheel_acc, s.stroke)
+        rig.tick(f)
+    f = rig.frame(stroke=None)  # NotAvailable
+    _, s = codec.unpack_sensor(f)
+    o = rig.tick(f)
+    assert o.mode == MODE["DEGRADED"] and o.detected & lib.MRS_SUP_FAULT_STROKE_RANGE
+    assert o.stepped and o.voltage == ref.step_raw(s.body_acc, s.wheel_acc, None).voltage
+
+
+def test_a_frozen_stroke_sensor_is_stuck_and_dropped():
+    rig = Rig(ecu={"est.use_stroke": True})
+    for _ in range(K + 2):
+        o = rig.tick(rig.frame(stroke=0.01))
+    assert o.detected & lib.MRS_SUP_FAULT_STROKE_STUCK and o.mode == MODE["DEGRADED"] and o.stepped
+
+
+def test_other_messages_are_ignored_without_a_fault():
+    rig = Rig(corner=1)
+    rig.good(5)
+    others = [codec.Sender().protect(codec.pack_sensor(0, 1.0, 2.0)),
+              codec.Sender().protect(codec.pack_command([0.5] * 4)),
+              codec.Sender().protect(codec.pack_status(1, 1, 0, 0.0, 0.0))]
+    for m in others:
+        assert rig.send(m) == codec.E2EStatus.WRONG_ID
+    o = rig.tick(rig.frame())
+    assert o.detected == 0 and o.stepped
+
+
+@pytest.mark.parametrize("forge,bit", [
+    (lambda f: can.Message(arbitration_id=f.arbitration_id, is_extended_id=True, data=f.data),
+     "FRAME"),
+    (lambda f: can.Message(arbitration_id=f.arbitration_id, is_extended_id=False, data=f.data[:7]),
+     "FRAME"),
+    (lambda f: edit(f, AliveCounter=(signal(f, "AliveCounter") + 15) % 16), "REPEATED"),
+    (lambda f: edit(f, AliveCounter=(signal(f, "AliveCounter") + 6) % 16), "SEQUENCE"),
+])
+def test_forged_frames_are_caught_and_not_used(forge, bit):
+    rig = Rig()
+    rig.good(20)
+    o = rig.tick(forge(rig.frame()))
+    assert o.detected & FAULT_BITS[bit] and not o.stepped and o.mode == MODE["DEGRADED"]
+
+
+def test_a_lost_frame_within_max_delta_still_delivers_data():
+    rig = Rig()
+    rig.good(20)
+    rig.frame()  # produced and lost: the counter moves on
+    o = rig.tick(rig.frame())
+    assert o.stepped and o.detected & lib.MRS_SUP_FAULT_SEQUENCE and o.mode == MODE["DEGRADED"]
+
+
+def test_uninitialised_supervisor_commands_coil_off():
+    s, o = ffi.new("mrs_sup_f32 *"), ffi.new("mrs_sup_out_f32 *")
+    lib.mrs_sup_tick_f32(s, o)
+    assert o.voltage == 0.0 and o.faults & lib.MRS_FLAG_NOT_INITIALISED
+    assert lib.mrs_sup_failsafe_bound_ticks(s) == 0
+    lib.mrs_sup_tick_f32(ffi.NULL, ffi.NULL)  # no crash on NULL
+
+
+# (parameter, bad value, status)
+BAD = [
+    ("corner", 4, "MRS_ERR_SUP_CORNER"),
+    ("e2e_max_delta", 0, "MRS_ERR_SUP_E2E_MAX_DELTA"),
+    ("e2e_max_delta", 15, "MRS_ERR_SUP_E2E_MAX_DELTA"),
+    ("timeout_ticks", 0, "MRS_ERR_SUP_TIMEOUT"),
+    ("timeout_ticks", 101, "MRS_ERR_SUP_TIMEOUT"),      # 0.101 s at 1 kHz
+    ("recovery_frames", 0, "MRS_ERR_SUP_RECOVERY"),
+    ("recovery_frames", 60001, "MRS_ERR_SUP_RECOVERY"),
+    ("stuck_ticks", 1, "MRS_ERR_SUP_STUCK_TICKS"),
+    ("stuck_ticks", 1001, "MRS_ERR_SUP_STUCK_TICKS"),
+    ("stuck_motion", 0.0, "MRS_ERR_SUP_STUCK_MOTION"),
+    ("stuck_motion", math.nan, "MRS_ERR_SUP_STUCK_MOTION"),
+    ("stuck_motion", math.inf, "MRS_ERR_SUP_STUCK_MOTION"),
+    ("slew", math.nan, "MRS_ERR_SUP_SLEW"),
+    ("slew", 0.0, "MRS_ERR_SUP_SLEW"),
+    ("slew", -100.0, "MRS_ERR_SUP_SLEW"),
+    ("slew", 1000.0, "MRS_ERR_SUP_SLEW"),   # 0..2 V in 2 ms: a force step
+    ("slew", 4.0, "MRS_ERR_SUP_SLEW"),      # 0..2 V in 0.5 s: fail-safe too late
+]
+
+
+@pytest.mark.parametrize("name,value,code", BAD, ids=[f"{b[0]}={b[1]}" for b in BAD])
+def test_init_refuses_each_threshold_and_names_it(name, value, code):
+    with pytest.raises(fw.ParameterError) as err:
+        Supervisor(**{name: value})
+    assert err.value.code == code and err.value.parameter == name
+
+
+def test_ecu_parameters_are_validated_too():
+    with pytest.raises(fw.ParameterError) as err:
+        Supervisor(ecu={"dt": 0.0})
+    assert err.value.code == "MRS_ERR_DT"
+
+
+def test_edge_values_are_accepted():
+    Supervisor(timeout_ticks=100, recovery_frames=60000, stuck_ticks=1000, slew=8.0, e2e_max_delta=14)
+    Supervisor(slew=200.0, timeout_ticks=1, recovery_frames=1, stuck_ticks=2, e2e_max_delta=1)
+
+
+def test_status_frame_carries_mode_and_latched_bits():
+    core, tx = EcuCore(1), codec.Sender()
+    replies = []
+    for k in range(STATUS_EVERY):
+        f = tx.protect(codec.pack_sensor(0, *wave(k)))
+        if k == 3:
+            f.data[0] ^= 0xFF
+        replies += core.handle(f)
+    status = [codec.unpack_status(r) for r in replies if r.arbitration_id == lib.MRS_CAN_ID_STATUS_BASE]
+    assert len(status) == 1
+    _, st = status[0]
+    assert st.mode == lib.MRS_CAN_MODE_DEGRADED
+    assert st.faults & lib.MRS_SUP_FAULT_CRC and st.faults & lib.MRS_SUP_FAULT_RESTARTED
+    assert st.faults == core.ecus[0].last.faults
