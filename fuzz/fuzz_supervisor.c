@@ -32,7 +32,7 @@ static void choose_params(fuzz_input *in, mrs_sup_params_f32 *p)
     p->e2e_max_delta = (uint8_t)(1u + fuzz_u8(in) % 14u);
     p->timeout_ticks = (uint16_t)(1u + fuzz_u8(in) % 100u);
     p->recovery_frames = (uint16_t)(1u + fuzz_u8(in));
-    p->stuck_ticks = (uint16_t)(2u + fuzz_u8(in));
+    p->stuck_ticks = (uint16_t)(MRS_SUP_STUCK_TICKS_MIN + fuzz_u8(in));
     p->stuck_motion = 0.01f + (float)fuzz_u8(in) * 0.1f;
     const float range = p->ecu.vlaw.vmax - p->ecu.vlaw.vmin;
     p->slew = range / (0.01f + 0.24f * (float)fuzz_u8(in) / 255.0f);

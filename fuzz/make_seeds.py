@@ -55,8 +55,8 @@ def sample(k: int, body_stuck: bool = False) -> bytes:
 
 
 def header(use_stroke=0) -> bytes:
-    # mode, corner, max_delta-1, timeout-1, recovery-1, stuck-2, motion, ramp
-    return bytes([use_stroke, 0, 2, 9, 49, 48, 10, 40])
+    # mode, corner, max_delta-1, timeout-1, recovery-1, stuck-10, motion, ramp
+    return bytes([use_stroke, 0, 2, 9, 49, 40, 10, 40])
 
 
 def supervisor_seeds():

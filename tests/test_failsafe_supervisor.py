@@ -165,6 +165,18 @@ def test_stroke_lost_degrades_and_control_goes_on_without_it():
     assert o.stepped and o.voltage == ref.step_raw(s.body_acc, s.wheel_acc, None).voltage
 
 
+def test_fail_safe_recovers_to_degraded_while_the_stroke_is_lost():
+    rig = Rig(ecu={"est.use_stroke": True})
+    rig.good(100)
+    for _ in range(N):
+        rig.tick()
+    assert rig.outs[-1][0] == MODE["FAILSAFE"]
+    rig.good(M - 1)  # stroke NotAvailable throughout: usable, not clean
+    assert rig.outs[-1][0] == MODE["FAILSAFE"]
+    o = rig.good()
+    assert o.mode == MODE["DEGRADED"] and o.stepped and o.faults & lib.MRS_SUP_FAULT_STROKE_RANGE
+
+
 def test_a_frozen_stroke_sensor_is_stuck_and_dropped():
     rig = Rig(ecu={"est.use_stroke": True})
     for _ in range(K + 2):
@@ -224,7 +236,7 @@ BAD = [
     ("timeout_ticks", 101, "MRS_ERR_SUP_TIMEOUT"),      # 0.101 s at 1 kHz
     ("recovery_frames", 0, "MRS_ERR_SUP_RECOVERY"),
     ("recovery_frames", 60001, "MRS_ERR_SUP_RECOVERY"),
-    ("stuck_ticks", 1, "MRS_ERR_SUP_STUCK_TICKS"),
+    ("stuck_ticks", 9, "MRS_ERR_SUP_STUCK_TICKS"),
     ("stuck_ticks", 1001, "MRS_ERR_SUP_STUCK_TICKS"),
     ("stuck_motion", 0.0, "MRS_ERR_SUP_STUCK_MOTION"),
     ("stuck_motion", math.nan, "MRS_ERR_SUP_STUCK_MOTION"),
@@ -252,7 +264,7 @@ def test_ecu_parameters_are_validated_too():
 
 def test_edge_values_are_accepted():
     Supervisor(timeout_ticks=100, recovery_frames=60000, stuck_ticks=1000, slew=8.0, e2e_max_delta=14)
-    Supervisor(slew=200.0, timeout_ticks=1, recovery_frames=1, stuck_ticks=2, e2e_max_delta=1)
+    Supervisor(slew=200.0, timeout_ticks=1, recovery_frames=1, stuck_ticks=10, e2e_max_delta=1)
 
 
 def test_status_frame_carries_mode_and_latched_bits():

@@ -41,11 +41,13 @@
  *             implausible), or a stuck accelerometer. The voltage ramps to
  *             v_failsafe at `slew` V/s; the ECU state is reset on entry
  *             (its filters are stale) and warmed up by the good samples of
- *             the recovery. After recovery_frames clean ticks: ACTIVE, with
- *             the voltage ramping at `slew` from where it is to the ECU's
- *             until the two meet, then unchanged again.
+ *             the recovery. After recovery_frames usable ticks: ACTIVE (or
+ *             DEGRADED if the stroke is still lost), with the voltage
+ *             ramping at `slew` from where it is to the ECU's until the
+ *             two meet, then unchanged again.
  *   A clean tick has a usable sample, plausible and not stuck, and no
- *   anomaly since the previous tick.
+ *   anomaly since the previous tick; a usable tick is clean but for the
+ *   stroke sensor.
  *
  * Bound: from the first faulty tick the voltage equals v_failsafe after at
  * most mrs_sup_failsafe_bound_ticks() ticks (detection, max(timeout_ticks,
@@ -92,7 +94,9 @@ extern "C" {
 #define MRS_SUP_RAMP_MAX_S              0.25f  /* s */
 #define MRS_SUP_TIMEOUT_MAX_S           0.1f   /* s: timeout_ticks * dt at most */
 #define MRS_SUP_STUCK_MAX_S             1.0f   /* s: stuck_ticks * dt at most */
-#define MRS_SUP_STUCK_TICKS_MIN         2u
+/* Fewer identical samples happen by chance: a sensor with a few LSB of
+ * noise repeats its code on about one sample in 10 to 20. */
+#define MRS_SUP_STUCK_TICKS_MIN         10u
 #define MRS_SUP_RECOVERY_MAX            60000u
 
 /* Fault bits 4..15 of the status frame (bits 0..3: MRS_FLAG_*). */
@@ -146,6 +150,7 @@ typedef struct {
     uint16_t no_frame;          /* consecutive ticks without a usable frame */
     uint16_t no_acc;            /* consecutive ticks without a usable acceleration */
     uint16_t clean;             /* consecutive clean ticks */
+    uint16_t usable;            /* consecutive ticks clean but for the stroke */
     uint16_t latched;           /* MRS_SUP_FAULT_* */
     float v_out;                /* last commanded voltage */
     /* stuck detection: [0] body, [1] wheel, [2] stroke */

@@ -44,7 +44,7 @@ typedef enum {
     MRS_ERR_SUP_E2E_MAX_DELTA, /* E2E counter jump accepted as loss not in 1..14 */
     MRS_ERR_SUP_TIMEOUT,       /* timeout ticks 0 or longer than 0.1 s */
     MRS_ERR_SUP_RECOVERY,      /* recovery frames not in 1..60000 */
-    MRS_ERR_SUP_STUCK_TICKS,   /* stuck-sensor ticks < 2 or longer than 1 s */
+    MRS_ERR_SUP_STUCK_TICKS,   /* stuck-sensor ticks < 10 or longer than 1 s */
     MRS_ERR_SUP_STUCK_MOTION,  /* stuck-sensor reference motion not finite or <= 0 */
     MRS_ERR_SUP_SLEW,          /* fail-safe slew: full-range ramp not in [0.01, 0.25] s */
     MRS_ERR__COUNT

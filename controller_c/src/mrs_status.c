@@ -39,7 +39,7 @@ static const status_text status_texts[MRS_ERR__COUNT] = {
     [MRS_ERR_SUP_E2E_MAX_DELTA] = {"MRS_ERR_SUP_E2E_MAX_DELTA", "e2e_max_delta: not in 1..14"},
     [MRS_ERR_SUP_TIMEOUT] = {"MRS_ERR_SUP_TIMEOUT", "timeout_ticks: 0 or timeout_ticks * dt above 0.1 s"},
     [MRS_ERR_SUP_RECOVERY] = {"MRS_ERR_SUP_RECOVERY", "recovery_frames: not in 1..60000"},
-    [MRS_ERR_SUP_STUCK_TICKS] = {"MRS_ERR_SUP_STUCK_TICKS", "stuck_ticks: below 2 or stuck_ticks * dt above 1 s"},
+    [MRS_ERR_SUP_STUCK_TICKS] = {"MRS_ERR_SUP_STUCK_TICKS", "stuck_ticks: below 10 or stuck_ticks * dt above 1 s"},
     [MRS_ERR_SUP_STUCK_MOTION] = {"MRS_ERR_SUP_STUCK_MOTION", "stuck_motion: not finite or <= 0"},
     [MRS_ERR_SUP_SLEW] = {"MRS_ERR_SUP_SLEW", "slew: not finite, or the ramp over [vlaw.vmin, vlaw.vmax] not in [0.01, 0.25] s"},
 };

@@ -243,17 +243,22 @@ static float slew_toward(float x, float target, float step)
     return x + mrs_clip_f32(target - x, -step, step);
 }
 
-/* Advance the mode machine by one tick. */
-static void next_mode(mrs_sup_f32 *S, bool acc_ok, bool clean, uint16_t detected)
+#define STROKE_FAULTS (MRS_SUP_FAULT_STROKE_RANGE | MRS_SUP_FAULT_STROKE_STUCK)
+
+/* Advance the mode machine by one tick. A clean tick counts toward ACTIVE
+ * and the unlatching; a usable one (clean but for the stroke) toward
+ * leaving FAILSAFE, so a lost stroke sensor does not keep the damper
+ * passive while the accelerometers can control it. */
+static void next_mode(mrs_sup_f32 *S, bool acc_ok, uint16_t detected)
 {
     const bool acc_lost = (S->no_acc >= S->p.timeout_ticks) ||
                           ((detected & MRS_SUP_FAULT_ACC_STUCK) != 0u);
+    const bool clean = acc_ok && (detected == 0u);
+    const bool usable = acc_ok && ((detected & (uint16_t)~STROKE_FAULTS) == 0u);
+    const uint16_t m = S->p.recovery_frames;
     const uint8_t mode = S->mode;
-    if (clean) {
-        S->clean = inc_sat(S->clean);
-    } else {
-        S->clean = 0u;
-    }
+    S->clean = clean ? inc_sat(S->clean) : 0u;
+    S->usable = usable ? inc_sat(S->usable) : 0u;
     if (mode == (uint8_t)MRS_CAN_MODE_INIT) {
         if (acc_ok) {
             S->mode = clean ? (uint8_t)MRS_CAN_MODE_ACTIVE : (uint8_t)MRS_CAN_MODE_DEGRADED;
@@ -268,18 +273,20 @@ static void next_mode(mrs_sup_f32 *S, bool acc_ok, bool clean, uint16_t detected
         }
         S->mode = (uint8_t)MRS_CAN_MODE_FAILSAFE;
         S->ramping = false;
-    } else if (S->clean >= S->p.recovery_frames) {
-        if (mode == (uint8_t)MRS_CAN_MODE_FAILSAFE) {
+    } else if (mode == (uint8_t)MRS_CAN_MODE_FAILSAFE) {
+        if (S->usable >= m) {
             S->ramping = true; /* blend from v_out into the ECU's voltage */
+            S->mode = (S->clean >= m) ? (uint8_t)MRS_CAN_MODE_ACTIVE : (uint8_t)MRS_CAN_MODE_DEGRADED;
         }
+    } else if (S->clean >= m) {
         S->mode = (uint8_t)MRS_CAN_MODE_ACTIVE;
-    } else if ((mode == (uint8_t)MRS_CAN_MODE_ACTIVE) && !clean) {
+    } else if (!clean) {
         S->mode = (uint8_t)MRS_CAN_MODE_DEGRADED;
     } else {
-        /* DEGRADED or FAILSAFE still recovering, or ACTIVE and clean */
+        /* DEGRADED still recovering, or ACTIVE and clean */
     }
     /* Latched bits clear with the same clean ticks that end a recovery. */
-    if (S->clean >= S->p.recovery_frames) {
+    if (S->clean >= m) {
         S->latched = 0u;
     }
 }
@@ -305,7 +312,7 @@ static void step(mrs_sup_f32 *S, mrs_sup_out_f32 *o)
     S->pending = 0u;
     S->have_sample = false;
     S->latched |= detected;
-    next_mode(S, acc_ok, acc_ok && (detected == 0u), detected);
+    next_mode(S, acc_ok, detected);
 
     if (acc_ok) {
         /* Also in FAILSAFE: good samples warm the filters up for recovery. */
