@@ -65,15 +65,13 @@ test-sanitize: $(SAN_TEST) $(FUZZ_BINS) $(FUZZ_SEEDS)
 	done
 
 # ---- MISRA C 2012 (cppcheck addon); deviations: docs/misra-deviations.md ----
-LINT_DIR     := $(BUILD)/lint
 MISRA_SUPP   := tools/misra-suppressions.txt
 
 lint: $(FW_SRCS) $(FW_HDRS) $(MISRA_SUPP)
-	@mkdir -p $(LINT_DIR)
-	cppcheck --std=c11 --enable=warning,style,performance,portability --inline-suppr \
+	cppcheck --std=c11 --enable=warning,style,performance,portability \
 	  --addon=misra --error-exitcode=1 --quiet $(FW_INC) -Icontroller_c/src \
-	  --suppressions-list=$(MISRA_SUPP) --cppcheck-build-dir=$(LINT_DIR) \
-	  -D__GNUC__ controller_c/src controller_c/include
+	  --suppressions-list=$(MISRA_SUPP) \
+	  controller_c/src controller_c/include
 
 faults: all
 	@mkdir -p $(BUILD)

@@ -291,10 +291,38 @@ static void next_mode(mrs_sup_f32 *S, bool acc_ok, uint16_t detected)
     }
 }
 
+/* The voltage of this tick from the mode, the ECU's voltage (if it
+ * stepped) and the last command; *ramped tells whether it was slew-limited. */
+static float command(mrs_sup_f32 *S, bool stepped, float v_ecu, bool *ramped)
+{
+    const mrs_ecu_params_f32 *ep = &S->p.ecu;
+    float v = S->v_out; /* no new data, no new decision: hold */
+    *ramped = false;
+    if (S->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE) {
+        v = slew_toward(S->v_out, ep->v_failsafe, S->slew_step);
+        *ramped = true;
+    } else if (S->mode == (uint8_t)MRS_CAN_MODE_INIT) {
+        v = ep->v_failsafe;
+    } else if (stepped && S->ramping) {
+        v = slew_toward(S->v_out, v_ecu, S->slew_step);
+        S->ramping = !(v == v_ecu);
+        *ramped = true;
+    } else if (stepped) {
+        v = v_ecu;
+    } else {
+        /* DEGRADED without a sample: hold */
+    }
+    /* Last line of defence: every path above is finite and within the
+     * limits by construction; this keeps it so under any future change. */
+    if (!mrs_finite(v)) {
+        v = ep->v_failsafe;
+    }
+    return mrs_clip_f32(v, ep->vlaw.vmin, ep->vlaw.vmax);
+}
+
 /* One tick of an initialised supervisor; o is zeroed by the caller. */
 static void step(mrs_sup_f32 *S, mrs_sup_out_f32 *o)
 {
-    const mrs_ecu_params_f32 *ep = &S->p.ecu;
     uint16_t detected = S->pending;
     bool acc_ok = false;
     mrs_meas_f32 m = S->sample;
@@ -319,34 +347,15 @@ static void step(mrs_sup_f32 *S, mrs_sup_out_f32 *o)
         mrs_ecu_step_f32(&S->ecu, &m, &o->ecu);
         o->stepped = true;
     }
-    float v = S->v_out; /* no new data, no new decision: hold */
-    const bool failsafe = (S->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE);
-    const bool blend = o->stepped && S->ramping && !failsafe;
-    if (failsafe) {
-        v = slew_toward(S->v_out, ep->v_failsafe, S->slew_step);
-    } else if (S->mode == (uint8_t)MRS_CAN_MODE_INIT) {
-        v = ep->v_failsafe;
-    } else if (blend) {
-        v = slew_toward(S->v_out, o->ecu.voltage, S->slew_step);
-        S->ramping = !(v == o->ecu.voltage);
-    } else if (o->stepped) {
-        v = o->ecu.voltage;
-    } else {
-        /* DEGRADED without a sample: hold */
-    }
-    /* Last line of defence: every path above is finite and within the
-     * limits by construction; this keeps it so under any future change. */
-    if (!mrs_finite(v)) {
-        v = ep->v_failsafe;
-    }
-    v = mrs_clip_f32(v, ep->vlaw.vmin, ep->vlaw.vmax);
+    bool ramped = false;
+    const float v = command(S, o->stepped, o->ecu.voltage, &ramped);
     S->v_out = v;
     /* The damper model of the next tick estimates fd at the voltage the coil
      * really holds, which differs from the ECU's own while ramping. */
     S->ecu.v_prev = v;
 
     o->voltage = v;
-    o->ramping = failsafe || blend;
+    o->ramping = ramped;
     o->mode = S->mode;
     o->detected = detected;
     o->faults = (uint16_t)((S->latched & MRS_SUP_FAULT_MASK) |
