@@ -7,6 +7,8 @@ ParameterError naming the field.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from bindings._mrsusp import ffi, lib
 from bindings.firmware import check, set_fields
 
@@ -66,8 +68,11 @@ class Supervisor:
 
     @property
     def slew_step(self) -> float:
-        """V per tick of the fail-safe and recovery ramps."""
-        return self._state.slew_step
+        """V per tick of the fail-safe and recovery ramps: slew * dt in
+        float32 from the configured parameters, not the firmware's derived
+        copy, so that checks against it check the firmware."""
+        p = self._state.p
+        return float(np.float32(p.slew) * np.float32(p.ecu.dt))
 
     @property
     def failsafe_bound_ticks(self) -> int:

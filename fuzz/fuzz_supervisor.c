@@ -62,7 +62,7 @@ static void sealed_frame(fuzz_input *in, uint8_t corner, uint8_t *counter, mrs_c
     f->data[0] = mrs_can_e2e_crc((mrs_can_msg_t)((uint32_t)MRS_CAN_MSG_SENSOR_FL + corner), f->data);
 }
 
-static void check_tick(const mrs_sup_f32 *S, const mrs_sup_params_f32 *p, bool init_ok,
+static void check_tick(const mrs_sup_params_f32 *p, bool init_ok,
                        const mrs_sup_out_f32 *o, bool have_prev, float v_prev)
 {
     REQUIRE(isfinite(o->voltage));
@@ -74,7 +74,8 @@ static void check_tick(const mrs_sup_f32 *S, const mrs_sup_params_f32 *p, bool i
     }
     REQUIRE(o->voltage >= p->ecu.vlaw.vmin && o->voltage <= p->ecu.vlaw.vmax);
     if (o->ramping && have_prev) {
-        REQUIRE(fabsf(o->voltage - v_prev) <= S->slew_step + RAMP_TOL);
+        /* the configured step, not the firmware's derived S->slew_step */
+        REQUIRE(fabsf(o->voltage - v_prev) <= (p->slew * p->ecu.dt) + RAMP_TOL);
     }
     if (o->mode == (uint8_t)MRS_CAN_MODE_FAILSAFE) {
         REQUIRE(o->ramping);
@@ -102,7 +103,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         case OP_TICK: {
             mrs_sup_out_f32 o;
             mrs_sup_tick_f32(&S, &o);
-            check_tick(&S, &p, init_ok, &o, have_prev, v_prev);
+            check_tick(&p, init_ok, &o, have_prev, v_prev);
             have_prev = true;
             v_prev = o.voltage;
             break;

@@ -47,6 +47,9 @@ static void tick(rig *r, bool with_frame)
     ++r->k;
 }
 
+/* The configured ramp step, from the parameters (not S->slew_step). */
+static float step_of(const rig *r) { return r->S.p.slew * r->S.p.ecu.dt; }
+
 static void setup(rig *r)
 {
     mrs_sup_params_f32 p;
@@ -85,7 +88,7 @@ static void test_timeout_ramps_to_failsafe(void)
     int k = 0;
     do { /* run until the law commands more than a few ramp steps */
         tick(&r, true);
-    } while (r.o.voltage < 10.0f * r.S.slew_step && ++k < 5000);
+    } while (r.o.voltage < 10.0f * step_of(&r) && ++k < 5000);
     CHECK(k < 5000);
     const float held = r.o.voltage;
     const uint32_t n = r.S.p.timeout_ticks;
@@ -98,7 +101,7 @@ static void test_timeout_ramps_to_failsafe(void)
     for (; t < mrs_sup_failsafe_bound_ticks(&r.S); ++t) {
         tick(&r, false);
         CHECK(r.o.mode == MRS_CAN_MODE_FAILSAFE && r.o.ramping);
-        CHECK(fabsf(prev - r.o.voltage) <= r.S.slew_step + 1e-6f);
+        CHECK(fabsf(prev - r.o.voltage) <= step_of(&r) + 1e-6f);
         prev = r.o.voltage;
     }
     CHECK(r.o.voltage == r.S.p.ecu.v_failsafe);

@@ -38,10 +38,12 @@ def test_silence_holds_then_ramps_to_failsafe_within_the_bound():
     for _ in range(N - 1):  # no data, no new decision: hold
         o = rig.tick()
         assert o.mode == MODE["DEGRADED"] and o.voltage == held and o.detected & lib.MRS_SUP_FAULT_MISSED
+        assert not o.detected & lib.MRS_SUP_FAULT_TIMEOUT
     steps = []
     while rig.outs[-1][1] != rig.sup.v_failsafe:
         o = rig.tick()
         assert o.mode == MODE["FAILSAFE"] and o.ramping
+        assert steps or o.detected & lib.MRS_SUP_FAULT_TIMEOUT  # the N-th missed tick
         steps.append(rig.outs[-2][1] - o.voltage)
         assert len(rig.outs) - 1 <= 10_000
     ticks = N - 1 + len(steps)
@@ -75,6 +77,41 @@ def test_recovery_after_m_clean_ticks_ramps_into_the_law():
     assert np.all(np.abs(np.diff(v[:met + 1])) <= rig.sup.slew_step + TOL)
     assert all(o[1] == o[5] for o in tail[met:])
     assert met > 1 and any(abs(o[5] - o[1]) > rig.sup.slew_step for o in tail[:met])  # a real blend
+
+
+def test_fail_safe_restarts_the_estimator():
+    """Its filters are stale after an outage: on the way back the ECU's
+    estimates are those of a fresh ECU fed the same samples."""
+    rig, fresh = Rig(), fw.Ecu()
+    rig.good(500)
+    for _ in range(N):
+        rig.tick()
+    assert rig.outs[-1][0] == MODE["FAILSAFE"]
+    for _ in range(200):
+        f = rig.frame()
+        _, s = codec.unpack_sensor(f)
+        ref = fresh.step(s.body_acc, s.wheel_acc, s.stroke)
+        o = rig.tick(f)
+        assert (o.ecu.body_vel, o.ecu.stroke_vel, o.ecu.s) == (ref.body_vel, ref.stroke_vel, ref.s)
+    assert ref.body_vel != 0.0
+
+
+def test_damper_model_sees_the_commanded_voltage_not_the_ecus():
+    """While the command differs from the law (fail-safe, ramps), the ECU's
+    fd estimate uses the voltage the coil really gets."""
+    rig = Rig(ecu={"v_failsafe": lib.MRS_VLAW_DEFAULT_VMAX})
+    damper = fw.Damper()
+    rig.good(300)
+    for _ in range(N + 30):
+        rig.tick()
+    differs = 0
+    for _ in range(M + 40):
+        v_coil = rig.outs[-1][1]
+        o = rig.good()
+        expected = float(damper.force(o.ecu.stroke_vel, o.ecu.sgn_xdd, v_coil))
+        assert o.ecu.fd_est == expected
+        differs += v_coil != o.ecu.voltage
+    assert differs > M // 2  # the law and the coil really disagreed
 
 
 def test_one_bad_frame_degrades_latches_and_recovery_clears():
