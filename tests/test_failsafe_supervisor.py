@@ -160,6 +160,17 @@ def test_a_frozen_accelerometer_is_stuck_after_k_samples(name):
     assert o.mode == MODE["FAILSAFE"] and not o.stepped
 
 
+def test_a_stuck_run_counts_consecutive_usable_samples_only():
+    """An Invalid sample in between restarts the count."""
+    rig = Rig()
+    rig.good(300)
+    frozen = signal(rig.frame(), "BodyAcc")
+    rig.good(K - 5, BodyAcc=frozen)
+    rig.good(1, BodyAcc=lib.MRS_CAN_S16_INVALID)
+    stuck = [bool(rig.good(BodyAcc=frozen).detected & lib.MRS_SUP_FAULT_ACC_STUCK) for _ in range(K + 1)]
+    assert stuck.index(True) == K
+
+
 def test_a_car_at_rest_is_not_stuck():
     rig = Rig()
     for _ in range(20 * K):
