@@ -42,7 +42,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 
 @dataclass(frozen=True)
@@ -118,6 +117,8 @@ def prescribed_response(stroke: Stroke, t_eval: np.ndarray, v: float,
         return (yd, zd, ud)
 
     t_eval = np.asarray(t_eval, dtype=float)
+    from scipy.integrate import solve_ivp  # here: scipy costs seconds at start-up in the vcan guest
+
     sol = solve_ivp(fun, (0.0, float(t_eval[-1])), [0.0, 0.0, v], method=method,
                     t_eval=t_eval, rtol=rtol, atol=atol)
     if not sol.success:

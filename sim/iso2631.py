@@ -26,7 +26,14 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import signal
+
+
+def _signal():
+    """scipy.signal, imported on first use: the CAN nodes import the
+    simulation, and scipy's import costs seconds in the emulated vcan guest."""
+    from scipy import signal
+
+    return signal
 
 
 @dataclass(frozen=True)
@@ -70,7 +77,7 @@ def analog_tf(p: WkParams = WK):
 def magnitude(f, p: WkParams = WK):
     """|Wk(j*2*pi*f)|, f in Hz."""
     b, a = analog_tf(p)
-    _, h = signal.freqs(b, a, worN=2.0 * np.pi * np.atleast_1d(np.asarray(f, dtype=float)))
+    _, h = _signal().freqs(b, a, worN=2.0 * np.pi * np.atleast_1d(np.asarray(f, dtype=float)))
     return np.abs(h) if np.ndim(f) else float(np.abs(h[0]))
 
 
@@ -84,7 +91,7 @@ def digital_sos(fs: float, p: WkParams = WK) -> np.ndarray:
         # response equals the analog one exactly at fw.
         wp = 2.0 * math.pi * fw
         fs_w = wp / (2.0 * math.tan(wp / (2.0 * fs)))
-        bz, az = signal.bilinear(bs, as_, fs=fs_w)
+        bz, az = _signal().bilinear(bs, as_, fs=fs_w)
         rows.append(np.concatenate([np.pad(bz, (3 - bz.size, 0)), np.pad(az, (3 - az.size, 0))]))
     return np.array(rows)
 
@@ -92,11 +99,11 @@ def digital_sos(fs: float, p: WkParams = WK) -> np.ndarray:
 def weight(x, fs: float, p: WkParams = WK) -> np.ndarray:
     """x (e.g. body acceleration, m/s^2) weighted by Wk, causal, zero initial state."""
     x = np.asarray(x, dtype=float)
-    return signal.sosfilt(digital_sos(fs, p), x)
+    return _signal().sosfilt(digital_sos(fs, p), x)
 
 
 def digital_error(f, fs: float, p: WkParams = WK):
     """Relative error |Wk_digital|/|Wk_analog| - 1 at frequencies f (Hz)."""
     f = np.atleast_1d(np.asarray(f, dtype=float))
-    _, h = signal.sosfreqz(digital_sos(fs, p), worN=f, fs=fs)
+    _, h = _signal().sosfreqz(digital_sos(fs, p), worN=f, fs=fs)
     return np.abs(h) / magnitude(f, p) - 1.0

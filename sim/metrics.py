@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 from sim import iso2631
 
@@ -80,4 +79,6 @@ def body_accel_psd(run_or_acc, dt: float, discard: float = 0.0, nperseg: int = N
     acc = acc[i0:]
     if acc.size < 16:
         raise ValueError(f"body_accel_psd: only {acc.size} samples after the discard")
+    from scipy import signal  # imported on use: see sim/iso2631.py
+
     return signal.welch(acc, fs=1.0 / dt, nperseg=min(nperseg, acc.size))

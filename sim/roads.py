@@ -10,7 +10,6 @@ import math
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
-from scipy.signal import lfilter
 
 N0 = 0.1
 """ISO 8608 reference spatial frequency n0, cycles/m."""
@@ -98,7 +97,7 @@ class RandomRoad:
         e = np.random.default_rng(self.seed).standard_normal(t.size)
         drive = sigma_d * e
         drive[0] = self.rms * e[0] if self.start == "stationary" else 0.0
-        return t, lfilter([1.0], [1.0, -phi], drive)
+        return t, _ar1(phi, drive)
 
     def to_dict(self) -> dict:
         return {"kind": "random", **asdict(self), "Gq_n0": GQ_N0[self.road_class], "n0": N0,
@@ -174,6 +173,17 @@ class SineSweep:
 
     def to_dict(self) -> dict:
         return {"kind": "sweep", **asdict(self)}
+
+
+def _ar1(phi: float, drive: np.ndarray) -> np.ndarray:
+    """q[k] = phi*q[k-1] + drive[k], q[-1] = 0 (scipy's lfilter([1], [1, -phi]),
+    written out so that the CAN nodes need no scipy at start-up)."""
+    q = np.empty_like(drive)
+    acc = 0.0
+    for k, d in enumerate(drive.tolist()):
+        acc = phi * acc + d
+        q[k] = acc
+    return q
 
 
 ROAD_KINDS = {"random": RandomRoad, "bump": BumpRoad, "sweep": SineSweep}
