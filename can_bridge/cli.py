@@ -47,6 +47,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--corners", type=int, default=1, help="corners controlled, 1..4 (FL first)")
     p.add_argument("--duration", type=float, help="stop after this many seconds")
     p.add_argument("--idle-exit", type=float, help="stop when no sensor frame came for this long")
+    p.add_argument("--watchdog-ms", type=float,
+                   help="tick on the ECU's own clock when a corner's frames stop for this long "
+                        "(a silent bus then times out into the fail-safe; off in lockstep)")
     p.add_argument("--json", type=pathlib.Path, help="write the node's statistics here")
     p = sub.add_parser("plant", help="plant node: quarter car publishing sensor frames")
     _bus_args(p)
@@ -98,7 +101,9 @@ def cmd_ecu(a, cfg, sink):
     bus = open_bus(cfg)
     print(f"ecu: {a.corners} corner(s) on {cfg['interface']} {cfg.get('channel')!s}", file=sys.stderr)
     try:
-        stats = serve(bus, core, cfg, duration=a.duration, idle_exit=a.idle_exit, logger=sink)
+        watchdog = None if a.watchdog_ms is None else a.watchdog_ms / 1000.0
+        stats = serve(bus, core, cfg, duration=a.duration, idle_exit=a.idle_exit, logger=sink,
+                      watchdog=watchdog)
     finally:
         bus.shutdown()
     _print_json(stats)

@@ -89,11 +89,27 @@ class EcuCore:
 
 
 def serve(bus, core: EcuCore, config: dict, stop=None, duration=None, idle_exit=None,
-          logger=None) -> dict:
+          logger=None, watchdog=None) -> dict:
     """Answer sensor frames until stop is set, duration (s) has passed, or no
-    sensor frame came for idle_exit s after the first one."""
+    sensor frame came for idle_exit s after the first one.
+
+    watchdog (s): once the first sensor frame has come, a corner that gets no
+    frame for this long ticks on its own clock every `watchdog` s, each tick
+    a missed cycle for its supervisor: a silent bus then times out into the
+    fail-safe, as on the board. Off by default, because in lockstep the plant
+    is the clock and may pause for longer than a cycle."""
     t0 = time.monotonic()
     last = None
+    last_tick: dict = {}   # corner -> monotonic time of its last tick
+    wait = 0.05 if watchdog is None else min(0.05, watchdog / 2)
+
+    def send(replies):
+        for out in replies:
+            out.timestamp, out.is_rx = time.time(), False
+            bus.send(out)
+            if logger is not None:
+                logger(out)
+
     while stop is None or not stop.is_set():
         now = time.monotonic()
         if duration is not None and now - t0 >= duration:
@@ -101,19 +117,20 @@ def serve(bus, core: EcuCore, config: dict, stop=None, duration=None, idle_exit=
         if idle_exit is not None and last is not None and now - last >= idle_exit:
             break
         try:
-            msg = bus.recv(timeout=0.05)
-            if msg is None:
-                continue
-            if logger is not None:
-                logger(msg)
-            replies = core.handle(msg)
-            if replies:
-                last = time.monotonic()
-            for out in replies:
-                out.timestamp, out.is_rx = time.time(), False
-                bus.send(out)
+            msg = bus.recv(timeout=wait)
+            if msg is not None:
                 if logger is not None:
-                    logger(out)
+                    logger(msg)
+                corner = core.receive(msg)
+                if corner is not None:
+                    last = last_tick[corner] = time.monotonic()
+                    send(core.tick(corner))
+            if watchdog is not None:
+                now = time.monotonic()
+                for corner, t_last in list(last_tick.items()):
+                    if now - t_last >= watchdog:
+                        last_tick[corner] = now
+                        send(core.tick(corner))
         except (can.CanOperationError, OSError) as exc:
             raise operation_error(exc, config) from None
     return core.stats()
