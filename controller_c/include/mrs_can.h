@@ -78,8 +78,8 @@ extern "C" {
 
 /* ---- status frame signals ---- */
 #define MRS_CAN_FORCE_SCALE        0.25f              /* 2^-2 N: +-8192 N */
-/* Faults bits 0..3 are the ECU's MRS_FLAG_* of the tick; 4..15 are reserved
- * for the fail-safe mode machine (sent as 0 until it names them). */
+/* Faults bits 0..3 carry the ECU's MRS_FLAG_* of the tick; bits 4..15 the
+ * supervisor's latched MRS_SUP_FAULT_* (mrs_supervisor.h). */
 #define MRS_CAN_FAULTS_ECU_MASK    0x000Fu
 
 /* ---- modes (4 bits in command and status) ---- */
