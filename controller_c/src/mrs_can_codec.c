@@ -13,6 +13,8 @@ static int32_t round_half_even(float x)
         ++i;
     } else if (r < -0.5f || (r == -0.5f && (i % 2) != 0)) {
         --i;
+    } else {
+        /* |r| < 0.5, or a tie already even: i is the nearest */
     }
     return i;
 }

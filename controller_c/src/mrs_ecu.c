@@ -57,7 +57,7 @@ mrs_status_t mrs_ecu_init_f32(mrs_ecu_f32 *S, const mrs_ecu_params_f32 *p)
     if (S == NULL) {
         return MRS_ERR_NULL;
     }
-    memset(S, 0, sizeof *S);
+    (void)memset(S, 0, sizeof *S);
     mrs_status_t st = mrs_ecu_validate_f32(p);
     if (st == MRS_OK) {
         S->p = *p;
@@ -70,7 +70,7 @@ mrs_status_t mrs_ecu_init_f32(mrs_ecu_f32 *S, const mrs_ecu_params_f32 *p)
         st = mrs_est_init_f32(&S->est, &p->est, p->dt);
     }
     if (st != MRS_OK) {
-        memset(S, 0, sizeof *S);
+        (void)memset(S, 0, sizeof *S);
         return st;
     }
     S->v_prev = p->v_failsafe;
@@ -100,7 +100,7 @@ static bool meas_plausible(const mrs_ecu_params_f32 *p, const mrs_meas_f32 *m)
 void mrs_ecu_step_f32(mrs_ecu_f32 *S, const mrs_meas_f32 *m, mrs_ecu_out_f32 *out)
 {
     mrs_ecu_out_f32 o;
-    memset(&o, 0, sizeof o);
+    (void)memset(&o, 0, sizeof o);
 
     if (S == NULL || S->magic != MRS_ECU_MAGIC) {
         o.flags = MRS_FLAG_NOT_INITIALISED; /* voltage stays 0 V: coil off */

@@ -115,5 +115,7 @@ void mrs_est_step_f32(mrs_est_f32 *S, const mrs_meas_f32 *m)
         S->sgn_xdd = 1.0f;
     } else if (S->xdd_lp < -S->p.deadband) {
         S->sgn_xdd = -1.0f;
+    } else {
+        /* inside the deadband: keep the previous branch */
     }
 }
