@@ -57,8 +57,8 @@ def realtime(duration: float = 60.0) -> dict:
     out = _run("realtime", duration)
     missing = [k for k in ("latency_p50_us", "latency_p99_us", "latency_max_us",
                            "deadline_misses") if k not in out]
-    if missing:
-        raise RuntimeError(f"realtime SIL reported no {', '.join(missing)}")
+    if missing or out["latency_p99_us"] is None:
+        raise RuntimeError(f"realtime SIL reported no {', '.join(missing) or 'command in time'}")
     return {
         "sil_rt_steps": out["steps"],
         "sil_rt_latency_p50_us": out["latency_p50_us"],

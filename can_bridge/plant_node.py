@@ -133,10 +133,13 @@ class PlantNode:
                "crc_errors": self.crc_errors,
                "rms_body_accel": self.plant.metrics()["rms_body_accel"]}
         if self.pacing == "realtime":
-            lat = np.asarray(self.latency_us) if self.latency_us else np.zeros(1)
-            out.update(latency_p50_us=float(np.percentile(lat, 50)),
-                       latency_p99_us=float(np.percentile(lat, 99)),
-                       latency_max_us=float(lat.max()), deadline_misses=self.missing)
+            # Over the commands that came within their tick; the others are
+            # deadline misses. None (JSON null) when no command came in time.
+            lat = np.asarray(self.latency_us)
+            stat = (lambda f: float(f(lat))) if lat.size else (lambda f: None)  # noqa: E731
+            out.update(latency_p50_us=stat(lambda a: np.percentile(a, 50)),
+                       latency_p99_us=stat(lambda a: np.percentile(a, 99)),
+                       latency_max_us=stat(np.max), deadline_misses=self.missing)
         return out
 
 

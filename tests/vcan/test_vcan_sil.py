@@ -109,7 +109,7 @@ def test_realtime_over_vcan0_reports_latency_and_deadline_misses(vcan_channel, t
     their size says nothing about a real machine: only that they exist and
     are consistent is asserted. (There a round trip takes longer than the
     1 ms tick, so every command after tick 0 is late; the plant measures
-    latency over the commands that came in time, and reports zeros when none
+    latency over the commands that came in time, and reports null when none
     did.)"""
     duration = 1.2
     steps = int(duration * 1000)
@@ -125,8 +125,10 @@ def test_realtime_over_vcan0_reports_latency_and_deadline_misses(vcan_channel, t
     assert plant["steps"] == plant["sensor_frames_sent"] == steps
     assert plant["deadline_misses"] == plant["ticks_without_command"] < steps  # tick 0 waits
     assert plant["commands_received"] + plant["deadline_misses"] == steps
-    assert all(math.isfinite(x) for x in lat) and 0 <= lat[0] <= lat[1] <= lat[2]
-    assert (lat[0] > 0) == (plant["commands_received"] > 1)  # tick 0 is not a control tick
+    if plant["commands_received"] > 1:  # tick 0 is not a control tick
+        assert all(math.isfinite(x) for x in lat) and 0 < lat[0] <= lat[1] <= lat[2]
+    else:
+        assert lat == [None, None, None]
     # vcan0 drops nothing: the ECU got and answered every sensor frame, and
     # the plant saw its commands (in time or late) without a counter gap.
     assert (ecu_stats["sensor_frames"], ecu_stats["sensor_frames_lost"]) == (steps, 0)
