@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import pathlib
 
-import cantools
 
 DEFAULT_DBC = pathlib.Path(__file__).with_name("suspension.dbc")
 CORNERS = ("FL", "FR", "RL", "RR")
@@ -18,7 +17,12 @@ class ContractError(Exception):
     """The DBC cannot be used: missing, unparsable, or not our contract."""
 
 
-def load(path=None) -> cantools.database.can.Database:
+def load(path=None):
+    """The DBC as a cantools Database (cantools is imported here: the ECU and
+    plant nodes never need it, and it costs seconds at start-up in the
+    emulated vcan guest)."""
+    import cantools
+
     path = pathlib.Path(path) if path is not None else DEFAULT_DBC
     try:
         return cantools.database.load_file(str(path), database_format="dbc")
