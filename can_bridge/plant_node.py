@@ -131,7 +131,7 @@ class PlantNode:
                "commands_received": self.commands, "ticks_without_command": self.missing,
                "late_commands": self.late, "command_frames_lost": self.command_lost,
                "crc_errors": self.crc_errors,
-               "rms_body_accel": self.plant.metrics()["rms_body_accel"]}
+               "rms_body_accel": self.plant.rms_body_accel()}
         if self.pacing == "realtime":
             # Over the commands that came within their tick; the others are
             # deadline misses. None (JSON null) when no command came in time.

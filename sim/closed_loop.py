@@ -29,7 +29,7 @@ import numpy as np
 from bindings.firmware import Ecu
 from sim.boucwen import BoucWenDamper
 from sim.dampers import AlgebraicDamper, LinearDamper, NoDamper
-from sim.metrics import ride_metrics
+from sim.metrics import ride_metrics, rms_body_accel
 from sim.quarter_car import QuarterCar
 from sim.scenario import Scenario
 
@@ -111,6 +111,10 @@ class PlantSide:
 
     def metrics(self) -> dict:
         return ride_metrics(self.record(), self.dt, self.scenario.discard)
+
+    def rms_body_accel(self) -> float:
+        """metrics()["rms_body_accel"] without computing the rest."""
+        return rms_body_accel(self.record(), self.dt, self.scenario.discard)
 
 
 def _quantise(value: float, lsb: float) -> float:

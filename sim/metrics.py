@@ -34,6 +34,23 @@ def _column(run, key, n=None):
     return a
 
 
+def _start(n: int, dt: float, discard: float) -> int:
+    """Index of the first sample kept after `discard` seconds."""
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"metrics: dt must be a finite number > 0 s, got {dt!r}")
+    i0 = int(round(discard / dt)) if discard else 0
+    if not (0 <= i0 < n - 1):
+        raise ValueError(f"metrics: discard = {discard} s leaves no samples of a {n * dt:g} s run")
+    return i0
+
+
+def rms_body_accel(run, dt: float, discard: float = 0.0) -> float:
+    """RMS body acceleration alone: the value ride_metrics reports, without
+    the Wk filter (and so without scipy, for the CAN plant node)."""
+    acc = _column(run, "z2dd")
+    return _rms(acc[_start(acc.size, dt, discard):])
+
+
 def ride_metrics(run, dt: float, discard: float = 0.0) -> dict:
     """The metrics of a run, skipping its first `discard` seconds.
 
@@ -52,14 +69,12 @@ def ride_metrics(run, dt: float, discard: float = 0.0) -> dict:
     x = _column(run, "x", n)
     tyre = _column(run, "tyre_load", n)
     static = _column(run, "static_load", n)
-    i0 = int(round(discard / dt)) if discard else 0
-    if not (0 <= i0 < n - 1):
-        raise ValueError(f"metrics: discard = {discard} s leaves no samples of a {n * dt:g} s run")
+    i0 = _start(n, dt, discard)
     acc_wk = iso2631.weight(acc, 1.0 / dt)
     static_load = float(np.mean(static[i0:] if static.ndim else static))
     rms_tyre = _rms(tyre[i0:])
     return {
-        "rms_body_accel": _rms(acc[i0:]),
+        "rms_body_accel": rms_body_accel(run, dt, discard),
         "rms_body_accel_wk": _rms(acc_wk[i0:]),
         "rms_susp_defl": _rms(x[i0:]),
         "peak_susp_defl": float(np.max(np.abs(x[i0:]))),

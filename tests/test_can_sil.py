@@ -168,8 +168,8 @@ def test_plant_stub_against_ecu_core_without_sim():
         def apply(self, v):
             self.applied.append(v)
 
-        def metrics(self):
-            return {"rms_body_accel": 0.0}
+        def rms_body_accel(self):
+            return 0.0
 
     import threading
 
