@@ -50,7 +50,9 @@ def fv_loops(loops: dict, out: pathlib.Path) -> list[pathlib.Path]:
     for ax, pick in zip(axes, (2.0, 7.0)):
         for name, per_v in loops.items():
             loop = next(lp for lp in per_v if lp.voltage == pick)
-            ax.plot(loop.x * 1e3, loop.force, lw=1.0, label=LOOP_TITLES.get(name, name))
+            # eq. (2) dashed over eq. (1): as printed the two coincide
+            ax.plot(loop.x * 1e3, loop.force, lw=1.6 if name == "eq1" else 1.0,
+                    ls="--" if name == "eq2" else "-", label=LOOP_TITLES.get(name, name))
         ax.set(xlabel="displacement (mm)", title=f"F-x at {pick:g} V")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("damper force (N)")
