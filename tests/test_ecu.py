@@ -138,9 +138,11 @@ extreme = st.sampled_from([0.0, 1e30, -1e30, 3.4e38, -3.4e38, 1e-40, float("nan"
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.one_of(any_float, extreme), st.one_of(any_float, extreme)),
-                min_size=1, max_size=200))
-def test_voltage_always_finite_within_limits(seq):
-    ecu = fw.Ecu()
+                min_size=1, max_size=200),
+       st.floats(1.0, lib.MRS_ACC_LIMIT_MAX))
+def test_voltage_always_finite_within_limits(seq, acc_limit):
+    """Any samples, at any accepted plausibility limit (the largest included)."""
+    ecu = fw.Ecu(acc_limit=acc_limit)
     for b, w in seq:
         o = ecu.step(b, w)
         assert math.isfinite(o.voltage) and ecu.vmin <= o.voltage <= ecu.vmax

@@ -15,6 +15,7 @@ CASES = [
     ("dt", -1e-3, "MRS_ERR_DT"),
     ("dt", NAN, "MRS_ERR_DT"),
     ("dt", 0.5, "MRS_ERR_DT"),
+    ("dt", 1e-6, "MRS_ERR_DT"),                 # below MRS_DT_MIN: 100 kHz at most
     ("vlaw.vmax", 12.5, "MRS_ERR_VLAW_VMAX"),   # above the 12 V coil rating
     ("vlaw.vmax", -1.0, "MRS_ERR_VLAW_VMAX"),
     ("vlaw.vmax", NAN, "MRS_ERR_VLAW_VMAX"),
@@ -46,6 +47,8 @@ CASES = [
     ("v_failsafe", 2.5, "MRS_ERR_ECU_FAILSAFE_V"),
     ("v_failsafe", NAN, "MRS_ERR_ECU_FAILSAFE_V"),
     ("acc_limit", 0.0, "MRS_ERR_ECU_ACC_LIMIT"),
+    ("acc_limit", 3.4e38, "MRS_ERR_ECU_ACC_LIMIT"),  # two such samples overflow a filter
+    ("stroke_limit", 20.0, "MRS_ERR_ECU_STROKE_LIMIT"),
     ("stroke_limit", INF, "MRS_ERR_ECU_STROKE_LIMIT"),
 ]
 
@@ -58,6 +61,14 @@ def test_init_refuses_and_names_the_parameter(path, value, code):
     assert code in str(err.value)
     # the message names the field at fault (the whole path, or its group for g(V))
     assert err.value.parameter.split("/")[0].startswith(path.rsplit(".", 1)[0])
+
+
+def test_sigmoid_that_overflows_inside_the_coil_range_is_refused():
+    """b = 0 with c*(d - V) huge gives 0 * Inf = NaN: refused, not a dead ECU."""
+    with pytest.raises(ValueError) as err:
+        fw.Ecu(**{"damper.fy.b": 0.0, "damper.fy.c": 1.0, "damper.fy.d": 1e6})
+    assert err.value.code == "MRS_ERR_DAMPER_FY"
+    fw.Ecu(**{"damper.fy.b": 0.0})  # b = 0 alone is a constant yield force: fine
 
 
 def test_blend_corner_checked_only_with_stroke_sensor():

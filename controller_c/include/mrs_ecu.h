@@ -27,7 +27,12 @@ extern "C" {
 #ifndef MRS_ECU_DEFAULT_FAILSAFE_V
 #define MRS_ECU_DEFAULT_FAILSAFE_V 0.0f   /* V: passive, coil off */
 #endif
+#define MRS_DT_MIN                 1e-5f  /* s: fastest tick accepted (100 kHz) */
 #define MRS_DT_MAX                 0.1f   /* s: slowest tick accepted */
+/* Upper bounds of the plausibility limits: beyond them a sum of two
+ * accepted samples could overflow a filter. */
+#define MRS_ACC_LIMIT_MAX          1.0e4f /* m/s^2 */
+#define MRS_STROKE_LIMIT_MAX       10.0f  /* m */
 #ifndef MRS_ECU_DEFAULT_ACC_LIMIT
 #define MRS_ECU_DEFAULT_ACC_LIMIT  1000.0f /* m/s^2: ~100 g, beyond any wheel hop */
 #endif

@@ -40,7 +40,6 @@ typedef struct {
 
 typedef struct {
     mrs_smc_params_f32 p;
-    float dt;
     float inv_delta;      /* derived: 1/delta */
     float inv_dt;         /* derived: 1/dt */
     float sdot_alpha;     /* derived: low-pass coefficient, 1 - exp(-2 pi f dt) */

@@ -17,7 +17,7 @@ extern "C" {
 typedef enum {
     MRS_OK = 0,
     MRS_ERR_NULL,              /* a pointer argument was NULL */
-    MRS_ERR_DT,                /* step dt not finite or not in (0, 0.1] s */
+    MRS_ERR_DT,                /* step dt not finite or not in [1e-5, 0.1] s */
     MRS_ERR_DAMPER_MODEL,      /* unknown damper model selector */
     MRS_ERR_DAMPER_CB,         /* viscous coefficient Cb not finite or < 0 */
     MRS_ERR_DAMPER_F0,         /* preload sigmoid f0(V) coefficients invalid */
@@ -38,8 +38,8 @@ typedef enum {
     MRS_ERR_EST_BLEND,         /* stroke sensor blend corner not in (0, Nyquist) */
     MRS_ERR_EST_DEADBAND,      /* sgn(xdd) deadband not finite or < 0 */
     MRS_ERR_ECU_FAILSAFE_V,    /* fail-safe voltage outside [Vmin, Vmax] */
-    MRS_ERR_ECU_ACC_LIMIT,     /* plausible acceleration limit not finite or <= 0 */
-    MRS_ERR_ECU_STROKE_LIMIT,  /* plausible stroke limit not finite or <= 0 */
+    MRS_ERR_ECU_ACC_LIMIT,     /* plausible acceleration limit not in (0, 1e4] */
+    MRS_ERR_ECU_STROKE_LIMIT,  /* plausible stroke limit not in (0, 10] */
     MRS_ERR_SUP_CORNER,        /* supervisor corner not 0..3 */
     MRS_ERR_SUP_E2E_MAX_DELTA, /* E2E counter jump accepted as loss not in 1..14 */
     MRS_ERR_SUP_TIMEOUT,       /* timeout ticks 0 or longer than 0.1 s */

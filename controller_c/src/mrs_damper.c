@@ -23,17 +23,20 @@ void mrs_damper_params_default_f32(mrs_damper_params_f32 *p)
     p->g_p = MRS_DAMPER_DEFAULT_G_P;
 }
 
-/* A sigmoid a/(1 + b exp(-c (V - d))) is valid with a, b, c >= 0 finite:
- * then it is finite, non-negative and non-decreasing in V. */
-static bool sigmoid_ok(const mrs_sigmoid_f32 *s)
-{
-    return mrs_finite(s->a) && mrs_finite(s->b) && mrs_finite(s->c) && mrs_finite(s->d) &&
-           s->a >= 0.0f && s->b >= 0.0f && s->c >= 0.0f;
-}
-
 static float sigmoid(const mrs_sigmoid_f32 *s, float v)
 {
     return s->a / (1.0f + s->b * expf(-s->c * (v - s->d)));
+}
+
+/* A sigmoid a/(1 + b exp(-c (V - d))) is valid with a, b, c >= 0 finite, and
+ * finite at 0 V and at the coil rating: then it is finite, non-negative and
+ * non-decreasing over the whole coil range (b = 0 with a huge c*d would
+ * otherwise give 0 * Inf = NaN). */
+static bool sigmoid_ok(const mrs_sigmoid_f32 *s)
+{
+    return mrs_finite(s->a) && mrs_finite(s->b) && mrs_finite(s->c) && mrs_finite(s->d) &&
+           s->a >= 0.0f && s->b >= 0.0f && s->c >= 0.0f && mrs_finite(sigmoid(s, 0.0f)) &&
+           mrs_finite(sigmoid(s, MRS_COIL_VOLTAGE_RATING));
 }
 
 /* h(V) = (1 + k2 exp(-a2 (V - I0)))^(-p) of eq. (2). */

@@ -26,7 +26,7 @@ mrs_status_t mrs_ecu_validate_f32(const mrs_ecu_params_f32 *p)
     if (p == NULL) {
         return MRS_ERR_NULL;
     }
-    if (!mrs_finite(p->dt) || !(p->dt > 0.0f) || p->dt > MRS_DT_MAX) {
+    if (!mrs_finite(p->dt) || !(p->dt >= MRS_DT_MIN) || p->dt > MRS_DT_MAX) {
         return MRS_ERR_DT;
     }
     mrs_status_t st = mrs_damper_validate_f32(&p->damper);
@@ -43,10 +43,10 @@ mrs_status_t mrs_ecu_validate_f32(const mrs_ecu_params_f32 *p)
                          p->v_failsafe > p->vlaw.vmax)) {
         st = MRS_ERR_ECU_FAILSAFE_V;
     }
-    if (st == MRS_OK && (!mrs_finite(p->acc_limit) || !(p->acc_limit > 0.0f))) {
+    if (st == MRS_OK && (!(p->acc_limit > 0.0f) || !(p->acc_limit <= MRS_ACC_LIMIT_MAX))) {
         st = MRS_ERR_ECU_ACC_LIMIT;
     }
-    if (st == MRS_OK && (!mrs_finite(p->stroke_limit) || !(p->stroke_limit > 0.0f))) {
+    if (st == MRS_OK && (!(p->stroke_limit > 0.0f) || !(p->stroke_limit <= MRS_STROKE_LIMIT_MAX))) {
         st = MRS_ERR_ECU_STROKE_LIMIT;
     }
     return st;

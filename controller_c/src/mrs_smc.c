@@ -46,7 +46,6 @@ mrs_status_t mrs_smc_init_f32(mrs_smc_f32 *S, const mrs_smc_params_f32 *p, float
         return st;
     }
     S->p = *p;
-    S->dt = dt;
     S->inv_delta = 1.0f / p->delta;
     S->inv_dt = 1.0f / dt;
     S->sdot_alpha = 1.0f - mrs_pole(p->sdot_filter_hz, dt);
