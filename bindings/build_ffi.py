@@ -19,9 +19,11 @@ import cffi
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 
-# `#define NAME value` with a plain numeric value (optionally parenthesised).
+# `#define NAME value` with a plain numeric value (optionally parenthesised):
+# hex integers, or decimal numbers with an optional u/f suffix.
 _DEFINE = re.compile(
-    r"^\s*#\s*define\s+(MRS_[A-Z0-9_]+)\s+\(?\s*(-?[0-9][0-9A-Fa-fxX.eE+-]*)([uUfF]?)\s*\)?\s*(?:/\*.*)?$"
+    r"^\s*#\s*define\s+(MRS_[A-Z0-9_]+)\s+\(?\s*"
+    r"(0[xX][0-9A-Fa-f]+|-?[0-9][0-9.]*(?:[eE][+-]?[0-9]+)?)([uUfF]?)\s*\)?\s*(?:/\*.*)?$"
 )
 
 
@@ -43,7 +45,8 @@ def constants(include_dirs):
                 if not m:
                     continue
                 name, value, suffix = m.groups()
-                is_float = suffix in "fF" and suffix or any(c in value for c in ".eE") and not value.lower().startswith("0x")
+                is_hex = value.lower().startswith("0x")
+                is_float = suffix in ("f", "F") or (not is_hex and any(c in value for c in ".eE"))
                 lines[name] = f"static const float {name};" if is_float else f"#define {name} ..."
     return "\n".join(lines.values())
 

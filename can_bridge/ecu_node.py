@@ -24,6 +24,15 @@ from can_bridge.bus import operation_error
 from can_bridge.transport import command_voltages
 
 STATUS_EVERY = lib.MRS_CAN_CYCLE_STATUS_MS // lib.MRS_CAN_CYCLE_SENSOR_MS
+# The command frame carries the worst corner's mode: a corner still in INIT
+# (no decision yet) outranks the ACTIVE ones.
+MODE_RANK = {lib.MRS_CAN_MODE_ACTIVE: 0, lib.MRS_CAN_MODE_INIT: 1,
+             lib.MRS_CAN_MODE_DEGRADED: 2, lib.MRS_CAN_MODE_FAILSAFE: 3}
+
+
+def command_mode(modes) -> int:
+    """The mode the command frame reports for these corners: the worst."""
+    return max(modes, key=MODE_RANK.__getitem__)
 IGNORED = (codec.E2EStatus.WRONG_ID, codec.E2EStatus.REPEATED)
 
 
@@ -71,7 +80,7 @@ class EcuCore:
         self._fresh.add(corner)
         if self._fresh.issuperset(self.corners):  # every corner has its new sample
             self._fresh.clear()
-            mode = max(self.mode.values())  # FailSafe (3) > Degraded > Active > Init
+            mode = command_mode(self.mode.values())
             out.append(self.command_tx.protect(codec.pack_command(command_voltages(self.voltage), mode)))
             self.sent["command"] += 1
         self._ticks[corner] += 1

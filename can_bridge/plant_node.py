@@ -59,7 +59,7 @@ class PlantNode:
         (perf_counter), or None."""
         while True:
             left = until - time.perf_counter()
-            msg = bus.recv(timeout=max(left, 0.0)) if left > 0 else bus.recv(timeout=0.0)
+            msg = bus.recv(timeout=max(left, 0.0))
             if msg is None:
                 return None
             if self.logger is not None:

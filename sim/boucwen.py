@@ -96,7 +96,7 @@ class BoucWenDamper:
         hysteresis that the algebraic models take from sgn(xdd))."""
         y, z, u = zs
         f, yd, zd, ud = rates(self.params, self.preload, x, xd, y, z, u, v)
-        return f, np.array([yd, zd, ud])
+        return f, (yd, zd, ud)  # a tuple: the plant's RK4 loop runs on plain floats
 
 
 Stroke = Callable[[float], tuple]  # t -> (x, xd)
@@ -141,7 +141,8 @@ def rk4_response(stroke: Stroke, t_end: float, h: float, voltages,
 
     def deriv(tk, sk):
         x, xd = stroke(tk)
-        return damper.force(x, xd, 0.0, vs, sk)
+        f, dzs = damper.force(x, xd, 0.0, vs, sk)
+        return f, np.asarray(dzs)
 
     for k in range(n):
         f1, d1 = deriv(t[k], s)

@@ -148,7 +148,7 @@ def run(scenario: Scenario, mode: str = "semi-active", transport=None) -> RunRes
     transport = transport if transport is not None else Identity()
     needs_ecu = mode in ("active", "semi-active", "skyhook")
     ecu = Ecu(**scenario.ecu_overrides()) if needs_ecu else None
-    fixed = {"passive": 0.0, "mr-0v": 0.0, "mr-vmax": ecu_vmax(scenario)}.get(mode)
+    fixed = ecu_vmax(scenario) if mode == "mr-vmax" else 0.0
     fc = np.full(plant.n_ticks, np.nan)
     for k in range(plant.n_ticks):
         if ecu is None:

@@ -64,5 +64,5 @@ def test_plant_protocol_shapes_and_rest_state():
     s = d.initial_state()
     assert d.n_states == 3 and s.shape == (3,)
     f, ds = d.force(0.0, 0.0, 0.0, 2.0, s)
-    assert f == 0.0 and ds.shape == (3,)
+    assert f == 0.0 and len(ds) == 3
     assert ds[2] == pytest.approx(d.params.eta * 2.0)   # coil current rises towards 2 V

@@ -219,3 +219,14 @@ def test_ecu_and_plant_as_separate_processes(tmp_path):
     ref = run_semiactive(sil.scenario_for(2.0, seed=5), CodecTransport())
     assert stats["voltages_sha"] == hashlib.sha256(ref.voltages.tobytes()).hexdigest()[:16]
     assert json.loads(ecu_out)["sensor_frames"] >= 2000
+
+
+
+def test_command_mode_is_the_worst_corner_init_outranking_active():
+    from can_bridge.ecu_node import command_mode
+    A, I, D, F = (lib.MRS_CAN_MODE_ACTIVE, lib.MRS_CAN_MODE_INIT,
+                  lib.MRS_CAN_MODE_DEGRADED, lib.MRS_CAN_MODE_FAILSAFE)
+    assert command_mode([A, A]) == A
+    assert command_mode([A, I]) == I      # an undecided corner is not ACTIVE
+    assert command_mode([I, D, A]) == D
+    assert command_mode([D, F, I]) == F
