@@ -63,7 +63,7 @@ def test_bias_does_not_wind_up():
 def test_velocity_tracks_sine_in_band():
     """At the body mode (1.2 Hz) the estimate has the gain and phase of the
     designed band-limited integrator: s/(s+w_c)^2 against 1/s, i.e. a phase
-    lead of 2 atan(f_c/f) (9.5 deg at 0.1 Hz) and a gain of 1/(1+(f_c/f)^2)."""
+    lead of 2 atan(f_c/f) (9.5 deg at 1.2 Hz with f_c = 0.1 Hz) and a gain of 1/(1+(f_c/f)^2)."""
     ecu = fw.Ecu()
     fc = ecu.params["est"]["hp_hz"]
     f, n = 1.2, 20000

@@ -54,7 +54,7 @@ def test_free_vibration_matches_analytic_modes():
     z2, z1 = free_vibration(p, 3000)
     dec = 5  # 5 ms samples: the 12 Hz wheel mode stays well below Nyquist
     got = prony_poles([z2[::dec], z1[::dec]], 1e-3 * dec)
-    # body ~1.26 Hz, wheel ~11.9 Hz; a 1% error in a mass or stiffness moves
+    # |poles|/2pi: body ~1.26 Hz, wheel ~11.9 Hz (damped 1.20 and 11.3 Hz); a 1% error in a mass or stiffness moves
     # a natural frequency by ~0.5%, 5000x the tolerance.
     np.testing.assert_allclose(np.abs(got), np.abs(want), rtol=1e-6)
     np.testing.assert_allclose(-got.real / np.abs(got), -want.real / np.abs(want), atol=1e-6)

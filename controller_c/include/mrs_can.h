@@ -78,8 +78,9 @@ extern "C" {
 
 /* ---- status frame signals ---- */
 #define MRS_CAN_FORCE_SCALE        0.25f              /* 2^-2 N: +-8192 N */
-/* Faults bits 0..3 carry the ECU's MRS_FLAG_* of the tick; bits 4..15 the
- * supervisor's latched MRS_SUP_FAULT_* (mrs_supervisor.h). */
+/* Faults bits 0..3 carry the ECU's MRS_FLAG_* of the tick (bit 3 spare);
+ * bits 4..14 the supervisor's latched MRS_SUP_FAULT_* (mrs_supervisor.h);
+ * bit 15 is reserved. */
 #define MRS_CAN_FAULTS_ECU_MASK    0x000Fu
 
 /* ---- modes (4 bits in command and status) ---- */

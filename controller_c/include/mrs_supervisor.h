@@ -99,7 +99,7 @@ extern "C" {
 #define MRS_SUP_STUCK_TICKS_MIN         10u
 #define MRS_SUP_RECOVERY_MAX            60000u
 
-/* Fault bits 4..15 of the status frame (bits 0..3: MRS_FLAG_*). */
+/* Fault bits 4..14 of the status frame (bits 0..3: MRS_FLAG_*; bit 15 reserved). */
 #define MRS_SUP_FAULT_TIMEOUT       0x0010u /* timeout_ticks ticks without a usable frame */
 #define MRS_SUP_FAULT_CRC           0x0020u /* a frame with a wrong CRC */
 #define MRS_SUP_FAULT_REPEATED      0x0040u /* counter repeated: duplicate, replay or stuck counter */
