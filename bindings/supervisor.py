@@ -35,6 +35,24 @@ def default_params(ecu: dict | None = None, **overrides):
     return p
 
 
+
+def frame_id(msg) -> int:
+    """A python-can Message's ID as the firmware's frames carry it: the
+    MRS_CAN_ID_EXTENDED_FLAG / _REMOTE_FLAG bits set from the message."""
+    can_id = msg.arbitration_id
+    if msg.is_extended_id:
+        can_id |= lib.MRS_CAN_ID_EXTENDED_FLAG
+    if msg.is_remote_frame:
+        can_id |= lib.MRS_CAN_ID_REMOTE_FLAG
+    return can_id
+
+
+def fill_frame(f, can_id: int, dlc: int, data: bytes) -> None:
+    """Write one frame into an mrs_can_frame (data zero-padded to 8 bytes)."""
+    f.id, f.dlc = can_id, dlc
+    data = bytes(data)[:8]
+    f.data[0:8] = data + bytes(8 - len(data))
+
 class Supervisor:
     """One corner: `rx(frame)` for every received frame, `tick()` once per period."""
 
@@ -81,20 +99,12 @@ class Supervisor:
     def rx_raw(self, can_id: int, dlc: int, data: bytes) -> tuple[int, int]:
         """One frame as (id with MRS_CAN_ID_*_FLAG bits, dlc, up to 8 bytes);
         returns (mrs_e2e_status_t, frames lost)."""
-        f = self._frame
-        f.id, f.dlc = can_id, dlc
-        data = bytes(data)[:8]
-        f.data[0:8] = data + bytes(8 - len(data))
-        return lib.mrs_sup_rx_f32(self._state, f, self._lost), self._lost[0]
+        fill_frame(self._frame, can_id, dlc, data)
+        return lib.mrs_sup_rx_f32(self._state, self._frame, self._lost), self._lost[0]
 
     def rx(self, msg) -> tuple[int, int]:
         """One python-can Message (extended and remote flags carried over)."""
-        can_id = msg.arbitration_id
-        if msg.is_extended_id:
-            can_id |= lib.MRS_CAN_ID_EXTENDED_FLAG
-        if msg.is_remote_frame:
-            can_id |= lib.MRS_CAN_ID_REMOTE_FLAG
-        return self.rx_raw(can_id, msg.dlc, msg.data)
+        return self.rx_raw(frame_id(msg), msg.dlc, msg.data)
 
     def tick(self):
         """One control period; returns the reused C output struct."""

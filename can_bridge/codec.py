@@ -11,6 +11,7 @@ from typing import NamedTuple
 import can
 
 from bindings._mrsusp import ffi, lib
+from bindings.supervisor import fill_frame, frame_id
 
 CORNERS = lib.MRS_CAN_CORNERS
 
@@ -39,14 +40,7 @@ class Status(NamedTuple):
 
 def _to_c(msg: can.Message):
     f = ffi.new("mrs_can_frame *")
-    f.id = msg.arbitration_id
-    if msg.is_extended_id:
-        f.id |= lib.MRS_CAN_ID_EXTENDED_FLAG
-    if msg.is_remote_frame:
-        f.id |= lib.MRS_CAN_ID_REMOTE_FLAG
-    f.dlc = msg.dlc
-    data = bytes(msg.data)[:8]
-    f.data[0:len(data)] = data
+    fill_frame(f, frame_id(msg), msg.dlc, msg.data)
     return f
 
 
